@@ -1,0 +1,80 @@
+cmake_minimum_required(VERSION 3.18)
+project(infilljoint VERSION 0.1.0 LANGUAGES C CXX)
+
+# Layout: cpp/include (header-only core + C ABI header), cpp/src (C ABI
+# library), python/src (pybind11 module), tests/cpp and tests/c (ctest),
+# bench (benchmarks), examples (hosts).
+option(INFILLJOINT_BUILD_TESTS "Build the C and C++ tests (ctest)" ${PROJECT_IS_TOP_LEVEL})
+option(INFILLJOINT_BUILD_PYTHON "Build the pybind11 module (on in the wheel)" OFF)
+option(INFILLJOINT_BUILD_BENCH "Build the benchmarks in bench/" OFF)
+option(INFILLJOINT_BUILD_EXAMPLES "Build the example hosts in examples/" ${PROJECT_IS_TOP_LEVEL})
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+if(SKBUILD)
+  # Inside the wheel everything lives under site-packages/infilljoint.
+  set(IJ_INCLUDE_DIR include)
+  set(IJ_LIB_DIR lib)
+else()
+  set(IJ_INCLUDE_DIR ${CMAKE_INSTALL_INCLUDEDIR})
+  set(IJ_LIB_DIR ${CMAKE_INSTALL_LIBDIR})
+endif()
+set(IJ_CMAKE_DIR ${IJ_LIB_DIR}/cmake/infilljoint)
+
+# Header-only core.
+add_library(infilljoint INTERFACE)
+add_library(infilljoint::infilljoint ALIAS infilljoint)
+target_include_directories(infilljoint INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+  $<INSTALL_INTERFACE:${IJ_INCLUDE_DIR}>)
+target_compile_features(infilljoint INTERFACE cxx_std_17)
+target_link_libraries(infilljoint INTERFACE Eigen3::Eigen)
+
+# The C ABI: a thin shared library over the same headers.
+add_library(infilljoint_c SHARED cpp/src/c_api.cpp)
+add_library(infilljoint::c_api ALIAS infilljoint_c)
+target_link_libraries(infilljoint_c PRIVATE infilljoint)
+target_include_directories(infilljoint_c PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+  $<INSTALL_INTERFACE:${IJ_INCLUDE_DIR}>)
+set_target_properties(infilljoint_c PROPERTIES
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  EXPORT_NAME c_api)
+
+install(DIRECTORY cpp/include/ DESTINATION ${IJ_INCLUDE_DIR})
+install(TARGETS infilljoint infilljoint_c EXPORT infilljointTargets
+  LIBRARY DESTINATION ${IJ_LIB_DIR} ARCHIVE DESTINATION ${IJ_LIB_DIR}
+  RUNTIME DESTINATION ${IJ_LIB_DIR} INCLUDES DESTINATION ${IJ_INCLUDE_DIR})
+install(EXPORT infilljointTargets NAMESPACE infilljoint:: DESTINATION ${IJ_CMAKE_DIR})
+configure_package_config_file(cpp/cmake/infilljointConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/infilljointConfig.cmake INSTALL_DESTINATION ${IJ_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/infilljointConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/infilljointConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/infilljointConfigVersion.cmake DESTINATION ${IJ_CMAKE_DIR})
+
+if(INFILLJOINT_BUILD_PYTHON)
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(_core python/src/bindings.cpp)
+  target_link_libraries(_core PRIVATE infilljoint)
+  install(TARGETS _core LIBRARY DESTINATION .)
+endif()
+
+if(INFILLJOINT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(INFILLJOINT_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+if(INFILLJOINT_BUILD_EXAMPLES AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/examples/CMakeLists.txt)
+  add_subdirectory(examples)
+endif()

@@ -1,0 +1,99 @@
+/* infilljoint C ABI: the relation for infilled rock joints of Duriez, Darve
+ * & Donze, for block codes and any other host. Link against the shared
+ * library `infilljoint_c` (CMake: infilljoint::c_api).
+ *
+ * Units: any consistent system; the defaults are the paper's MPa and mm
+ * (moduli in MPa/mm). Hosts in SI set the parameters in Pa and m (see
+ * ij_model_scale). Signs: sigma > 0 in compression, u > 0 in closure.
+ *
+ * Every function returning int returns 0 on success or a negative IJ_E_*
+ * code; on failure nothing it was given is changed. Functions never print.
+ * Threads: an ij_model is read-only during steps, so one model may serve
+ * any number of threads stepping distinct states. */
+#ifndef INFILLJOINT_H
+#define INFILLJOINT_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#if defined(_WIN32)
+#  ifdef IJ_BUILDING
+#    define IJ_API __declspec(dllexport)
+#  else
+#    define IJ_API __declspec(dllimport)
+#  endif
+#else
+#  define IJ_API __attribute__((visibility("default")))
+#endif
+
+enum {
+  IJ_OK = 0,
+  IJ_E_NULL = -1,               /* a required pointer is NULL */
+  IJ_E_NONFINITE = -2,          /* NaN or infinite increment, state or tolerance */
+  IJ_E_PARAMETER = -3,          /* parameter value outside its range */
+  IJ_E_UNKNOWN_PARAMETER = -4,  /* no parameter of that name */
+  IJ_E_STATE = -5,              /* inadmissible state */
+  IJ_E_TOLERANCE = -6,          /* tol outside (0, 1) */
+  IJ_E_SUBSTEPS = -7,           /* integrator could not meet tol */
+  IJ_E_ROOT = -8,               /* mixed control without solution */
+  IJ_E_LEG = -9                 /* invalid path leg */
+};
+
+/* State flags (ij_state.flags), set by each successful step. */
+enum { IJ_FLAG_SLIDING = 1, IJ_FLAG_OPEN = 2 };
+
+typedef struct ij_model ij_model;
+
+/* One joint / contact. Hosts read tau, sigma, u, gamma and keep the rest. */
+typedef struct ij_state {
+  double tau;      /* shear stress */
+  double sigma;    /* normal stress, > 0 in compression */
+  double u;        /* normal relative displacement, > 0 in closure */
+  double gamma;    /* shear relative displacement */
+  double opening;  /* internal: extension past sigma = 0 (> 0: open) */
+  uint32_t flags;  /* IJ_FLAG_* */
+  uint32_t reserved;
+} ij_state;
+
+IJ_API ij_model *ij_model_create(void); /* Table 2 defaults (MPa, mm); NULL if out of memory */
+IJ_API void ij_model_destroy(ij_model *model);
+/* Parameters by their Python names (N_gamma0, ..., phi_deg, phi_c_deg, ...).
+ * An invalid value (or one that makes the set invalid, e.g. phi_c >= phi)
+ * returns IJ_E_PARAMETER and keeps the previous value. */
+IJ_API int ij_model_set(ij_model *model, const char *name, double value);
+IJ_API int ij_model_get(const ij_model *model, const char *name, double *value);
+/* Rescales every dimensional parameter: stresses x stress_factor, lengths x
+ * length_factor (1e6, 1e-3 turns MPa, mm into Pa, m). */
+IJ_API int ij_model_scale(ij_model *model, double stress_factor, double length_factor);
+/* Number of parameters and the i-th name (NULL past the end). */
+IJ_API size_t ij_parameter_count(void);
+IJ_API const char *ij_parameter_name(size_t i);
+
+/* A closed joint at (tau, sigma), u = gamma = 0; (0, 0) is the virgin state. */
+IJ_API int ij_state_init(const ij_model *model, ij_state *state, double tau, double sigma);
+/* One straight increment (dgamma, du) integrated with error control tol
+ * (relative, with absolute floors sigma_ref for stresses); 1e-8 is a good
+ * default. */
+IJ_API int ij_step(const ij_model *model, ij_state *state, double dgamma, double du, double tol);
+/* n contacts; status (may be NULL) receives each contact's code. Returns
+ * IJ_OK if all succeeded, else the first failing code; failing contacts keep
+ * their state, the others are updated. */
+IJ_API int ij_step_batch(const ij_model *model, size_t n, ij_state *states, const double *dgamma,
+                         const double *du, double tol, int *status);
+/* Eq. 13 evaluated once at (tau, sigma), no substepping (for checks). */
+IJ_API int ij_increment(const ij_model *model, double tau, double sigma, double dgamma, double du,
+                        double *dtau, double *dsigma);
+/* P+ and P- of eq. 11 at (tau, sigma), row-major [G_gamma, G_u, N_gamma, N_u]. */
+IJ_API int ij_moduli(const ij_model *model, double tau, double sigma, double plus[4], double minus[4]);
+
+IJ_API const char *ij_status_message(int code);
+IJ_API const char *ij_version(void);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* INFILLJOINT_H */

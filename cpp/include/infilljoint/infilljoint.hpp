@@ -1,0 +1,14 @@
+// infilljoint: the incrementally nonlinear relation for infilled rock joints
+// of Duriez, Darve & Donze, header-only on Eigen. Include this header.
+#pragma once
+
+#define INFILLJOINT_VERSION "0.1.0"
+
+#include "status.hpp"
+#include "parameters.hpp"
+#include "moduli.hpp"
+#include "state.hpp"
+#include "runge_kutta.hpp"
+#include "integrator.hpp"
+#include "drivers.hpp"
+#include "batch.hpp"

@@ -1,0 +1,47 @@
+// The state of one joint (one contact of a host) and its admissibility.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+#include "moduli.hpp"
+
+namespace infilljoint {
+
+// Flags of State::flags, set by every successful step (hosts plot them).
+enum StateFlag : std::uint32_t {
+  flag_sliding = 1u << 0,  // on the Mohr-Coulomb line at the end of the step
+  flag_open = 1u << 1,     // open (no contact, tau = sigma = 0) at the end of the step
+};
+
+// Same layout as ij_state of the C ABI (static_assert in the C ABI source).
+struct State {
+  double tau = 0.0;      // shear stress
+  double sigma = 0.0;    // normal stress, > 0 in compression
+  double u = 0.0;        // normal relative displacement, > 0 in closure
+  double gamma = 0.0;    // shear relative displacement
+  double opening = 0.0;  // extension past sigma = 0 (> 0: the joint is open)
+  std::uint32_t flags = 0;
+  std::uint32_t reserved = 0;
+};
+
+// Relative slack for a state computed elsewhere to count as on the line.
+constexpr double line_slack = 1e-12;
+
+// Checks a state given to the library; snaps |tau| onto the friction line
+// when it lies outside by rounding only.
+inline Status check_state(const Model &m, State &s) noexcept {
+  if (!std::isfinite(s.tau) || !std::isfinite(s.sigma) || !std::isfinite(s.u) ||
+      !std::isfinite(s.gamma) || !std::isfinite(s.opening))
+    return Status::non_finite_input;
+  if (s.sigma < 0.0 || s.opening < 0.0) return Status::invalid_state;
+  if (s.opening > 0.0 && (s.sigma != 0.0 || s.tau != 0.0)) return Status::invalid_state;
+  const double limit = m.t * s.sigma;
+  if (std::fabs(s.tau) > limit) {
+    if (std::fabs(s.tau) > limit * (1.0 + line_slack)) return Status::invalid_state;
+    s.tau = std::copysign(limit, s.tau);
+  }
+  return Status::ok;
+}
+
+}  // namespace infilljoint

@@ -1,0 +1,122 @@
+// The C ABI over the header-only core: argument checks, then one call.
+#define IJ_BUILDING 1
+#include "infilljoint.h"
+
+#include <cmath>
+#include <cstddef>
+#include <new>
+
+#include "infilljoint/infilljoint.hpp"
+
+namespace ij = infilljoint;
+
+struct ij_model {
+  ij::Model model;
+};
+
+static_assert(sizeof(ij_state) == sizeof(ij::State), "ij_state must mirror infilljoint::State");
+static_assert(offsetof(ij_state, tau) == offsetof(ij::State, tau), "layout");
+static_assert(offsetof(ij_state, sigma) == offsetof(ij::State, sigma), "layout");
+static_assert(offsetof(ij_state, u) == offsetof(ij::State, u), "layout");
+static_assert(offsetof(ij_state, gamma) == offsetof(ij::State, gamma), "layout");
+static_assert(offsetof(ij_state, opening) == offsetof(ij::State, opening), "layout");
+static_assert(offsetof(ij_state, flags) == offsetof(ij::State, flags), "layout");
+static_assert(static_cast<int>(ij::Status::invalid_leg) == IJ_E_LEG, "codes");
+
+namespace {
+int code(ij::Status s) { return static_cast<int>(s); }
+ij::State *as_state(ij_state *s) { return reinterpret_cast<ij::State *>(s); }
+}  // namespace
+
+extern "C" {
+
+ij_model *ij_model_create(void) { return new (std::nothrow) ij_model{}; }
+
+void ij_model_destroy(ij_model *model) { delete model; }
+
+int ij_model_set(ij_model *model, const char *name, double value) {
+  if (!model || !name) return IJ_E_NULL;
+  const ij::ParameterField *f = ij::find_parameter(name);
+  if (!f) return IJ_E_UNKNOWN_PARAMETER;
+  ij::Parameters p = model->model.p;
+  p.*(f->member) = value;
+  return code(model->model.set(p));
+}
+
+int ij_model_get(const ij_model *model, const char *name, double *value) {
+  if (!model || !name || !value) return IJ_E_NULL;
+  const ij::ParameterField *f = ij::find_parameter(name);
+  if (!f) return IJ_E_UNKNOWN_PARAMETER;
+  *value = model->model.p.*(f->member);
+  return IJ_OK;
+}
+
+int ij_model_scale(ij_model *model, double stress_factor, double length_factor) {
+  if (!model) return IJ_E_NULL;
+  if (!std::isfinite(stress_factor) || !std::isfinite(length_factor)) return IJ_E_NONFINITE;
+  if (!(stress_factor > 0) || !(length_factor > 0)) return IJ_E_PARAMETER;
+  return code(model->model.set(model->model.p.scaled(stress_factor, length_factor)));
+}
+
+size_t ij_parameter_count(void) { return ij::parameter_count; }
+
+const char *ij_parameter_name(size_t i) {
+  return i < ij::parameter_count ? ij::parameter_fields[i].name : nullptr;
+}
+
+int ij_state_init(const ij_model *model, ij_state *state, double tau, double sigma) {
+  if (!model || !state) return IJ_E_NULL;
+  ij::State s;
+  s.tau = tau;
+  s.sigma = sigma;
+  if (const ij::Status st = ij::check_state(model->model, s); st != ij::Status::ok) return code(st);
+  *as_state(state) = s;
+  return IJ_OK;
+}
+
+int ij_step(const ij_model *model, ij_state *state, double dgamma, double du, double tol) {
+  if (!model || !state) return IJ_E_NULL;
+  return code(ij::step(model->model, *as_state(state), dgamma, du, tol));
+}
+
+int ij_step_batch(const ij_model *model, size_t n, ij_state *states, const double *dgamma,
+                  const double *du, double tol, int *status) {
+  if (!model) return IJ_E_NULL;
+  if (n == 0) return IJ_OK;
+  if (!states || !dgamma || !du) return IJ_E_NULL;
+  return code(ij::step_batch(model->model, n, as_state(states), dgamma, du, tol, status));
+}
+
+int ij_increment(const ij_model *model, double tau, double sigma, double dgamma, double du,
+                 double *dtau, double *dsigma) {
+  if (!model || !dtau || !dsigma) return IJ_E_NULL;
+  ij::State s;
+  s.tau = tau;
+  s.sigma = sigma;
+  if (!std::isfinite(dgamma) || !std::isfinite(du)) return IJ_E_NONFINITE;
+  if (const ij::Status st = ij::check_state(model->model, s); st != ij::Status::ok) return code(st);
+  const ij::Vector2 r = ij::increment(model->model, s.tau, s.sigma, dgamma, du);
+  *dtau = r(0);
+  *dsigma = r(1);
+  return IJ_OK;
+}
+
+int ij_moduli(const ij_model *model, double tau, double sigma, double plus[4], double minus[4]) {
+  if (!model || !plus || !minus) return IJ_E_NULL;
+  ij::State s;
+  s.tau = tau;
+  s.sigma = sigma;
+  if (const ij::Status st = ij::check_state(model->model, s); st != ij::Status::ok) return code(st);
+  const ij::ModuliPair P = ij::moduli(model->model, s.tau, s.sigma);
+  for (int i = 0; i < 4; ++i) {
+    plus[i] = P.plus(i / 2, i % 2);
+    minus[i] = P.minus(i / 2, i % 2);
+  }
+  return IJ_OK;
+}
+
+const char *ij_status_message(int c) { return ij::status_message(c); }
+
+const char *ij_version(void) { return INFILLJOINT_VERSION; }
+
+}  // extern "C"

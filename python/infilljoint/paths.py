@@ -1,0 +1,175 @@
+"""Loading paths (legs), the path driver and the CSV layout of path files."""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from . import _core
+
+HEADER = ("gamma_mm", "u_mm", "tau_MPa", "sigma_MPa")
+
+
+def _finite(name: str, v: float) -> float:
+    v = float(v)
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {v}")
+    return v
+
+
+@dataclass(frozen=True)
+class CTD:
+    """Constant tangential displacement (oedometric): dgamma = 0, to a total
+    normal displacement u or to a normal stress sigma (exactly one)."""
+
+    u: float | None = None
+    sigma: float | None = None
+
+    def __post_init__(self):
+        if (self.u is None) == (self.sigma is None):
+            raise ValueError("CTD needs exactly one target: u=... or sigma=...")
+        if self.sigma is not None and _finite("CTD sigma", self.sigma) < 0:
+            raise ValueError(f"CTD sigma target must be >= 0, got {self.sigma}")
+
+    def _leg(self):
+        if self.u is not None:
+            return ("ctd_u", _finite("CTD u", self.u), 0.0, 0.0, 0.0, 0.0)
+        return ("ctd_sigma", _finite("CTD sigma", self.sigma), 0.0, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class CND:
+    """Constant normal displacement (constant volume): du = 0, to total gamma."""
+
+    gamma: float
+
+    def _leg(self):
+        return ("cnd", _finite("CND gamma", self.gamma), 0.0, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class CNS:
+    """Constant normal stiffness: sigma = sigma_start - K (u - u_start), to
+    total gamma; K (stress/length) >= 0; K = 0 is CNL."""
+
+    gamma: float
+    stiffness: float
+
+    def __post_init__(self):
+        if _finite("CNS stiffness", self.stiffness) < 0:
+            raise ValueError(f"CNS stiffness must be >= 0, got {self.stiffness}")
+
+    def _leg(self):
+        return ("condition", _finite("CNS gamma", self.gamma), 0.0, 1.0, 0.0, float(self.stiffness))
+
+
+@dataclass(frozen=True)
+class CNL:
+    """Constant normal load: sigma held at its value at the leg's start."""
+
+    gamma: float
+
+    def _leg(self):
+        return ("condition", _finite("CNL gamma", self.gamma), 0.0, 1.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Mixed:
+    """General mixed control to total gamma: a dtau + b dsigma + c dgamma + e du = 0."""
+
+    gamma: float
+    a: float = 0.0
+    b: float = 0.0
+    c: float = 0.0
+    e: float = 0.0
+
+    def _leg(self):
+        return ("condition", _finite("Mixed gamma", self.gamma), *(_finite(k, getattr(self, k)) for k in "abce"))
+
+
+@dataclass
+class PathResult:
+    """Rows of a driven path: row 0 is the start state, then `points` per leg."""
+
+    gamma: np.ndarray
+    u: np.ndarray
+    tau: np.ndarray
+    sigma: np.ndarray
+    final: "_core.Joint"
+    stats: dict
+
+    def __len__(self):
+        return len(self.gamma)
+
+    def leg(self, i: int, points: int) -> "PathResult":
+        """Rows of leg i (its start row included)."""
+        sl = slice(i * points, (i + 1) * points + 1)
+        return PathResult(self.gamma[sl], self.u[sl], self.tau[sl], self.sigma[sl], self.final, self.stats)
+
+    def to_csv(self, path) -> None:
+        write_path(path, self.gamma, self.u, self.tau, self.sigma)
+
+
+def drive(p: "_core.Parameters", legs: Sequence, start=None, tol: float = 1e-8, points: int = 200) -> PathResult:
+    """Runs the legs in sequence from `start` (a Joint, or None for the
+    virgin state) and returns the path. Targets are totals: a target below
+    the current value runs the leg backwards."""
+    if isinstance(legs, (CTD, CND, CNL, CNS, Mixed)):
+        legs = [legs]
+    if int(points) < 1:
+        raise ValueError(f"points must be >= 1, got {points}")
+    tol = _finite("tol", tol)
+    if start is None:
+        s = (0.0, 0.0, 0.0, 0.0, 0.0)
+    else:
+        s = (start.tau, start.sigma, start.u, start.gamma, start.opening)
+    raw = [leg._leg() for leg in legs]
+    g, u, t, sg, fin, stats = _core._drive(p, raw, s, tol, int(points))
+    final = _core.Joint(p, tau=fin[0], sigma=fin[1], u=fin[2], gamma=fin[3], opening=fin[4])
+    return PathResult(g, u, t, sg, final, stats)
+
+
+def write_path(path, gamma, u, tau, sigma) -> None:
+    """Writes a path file: CSV with the header gamma_mm,u_mm,tau_MPa,sigma_MPa."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(HEADER)
+        for row in zip(gamma, u, tau, sigma):
+            w.writerow([f"{v:.10g}" for v in row])
+
+
+def read_path(path) -> dict:
+    """Reads a path file in the contract layout; returns numpy arrays keyed
+    gamma, u, tau, sigma. Raises ValueError naming the file and the problem
+    (missing columns, non-numeric or non-finite values, fewer than 2 rows)."""
+    path = Path(path)
+    with path.open(newline="") as f:
+        rows = list(csv.reader(f))
+    if not rows:
+        raise ValueError(f"{path}: empty file")
+    header = [h.strip() for h in rows[0]]
+    missing = [h for h in HEADER if h not in header]
+    if missing:
+        raise ValueError(f"{path}: missing column(s) {', '.join(missing)}; expected header {','.join(HEADER)}")
+    idx = [header.index(h) for h in HEADER]
+    data = []
+    for n, row in enumerate(rows[1:], start=2):
+        if not row:
+            continue
+        try:
+            vals = [float(row[i]) for i in idx]
+        except (ValueError, IndexError):
+            raise ValueError(f"{path}: line {n}: non-numeric or missing value in {row}") from None
+        if not all(math.isfinite(v) for v in vals):
+            raise ValueError(f"{path}: line {n}: non-finite value in {row}")
+        data.append(vals)
+    if len(data) < 2:
+        raise ValueError(f"{path}: need at least 2 data rows, got {len(data)}")
+    a = np.array(data)
+    return {"gamma": a[:, 0], "u": a[:, 1], "tau": a[:, 2], "sigma": a[:, 3]}

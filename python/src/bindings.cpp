@@ -1,0 +1,296 @@
+// pybind11 bindings of the core: the compiled module infilljoint._core.
+// The Python package (infilljoint/__init__.py) adds the legs, the path
+// result, calibration and the command line on top.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "infilljoint/infilljoint.hpp"
+
+namespace py = pybind11;
+namespace ij = infilljoint;
+using Array = py::array_t<double, py::array::c_style>;
+
+namespace {
+
+// Raises the Python exception matching a failed status.
+void check(ij::Status s, const char *what) {
+  if (s == ij::Status::ok) return;
+  std::string msg = std::string(what) + ": " + ij::status_message(s);
+  if (s == ij::Status::too_many_substeps || s == ij::Status::root_not_found) throw std::runtime_error(msg);
+  throw py::value_error(msg);
+}
+
+ij::Model model_of(const ij::Parameters &p) {
+  ij::Model m;
+  const char *field = nullptr, *rule = nullptr;
+  if (m.set(p, &field, &rule) != ij::Status::ok) {
+    std::ostringstream os;
+    os << "invalid parameter " << field << " = " << p.*(ij::find_parameter(field)->member) << ": " << rule;
+    throw py::value_error(os.str());
+  }
+  return m;
+}
+
+py::array_t<double> matrix(const ij::Matrix2 &M) {
+  py::array_t<double> a({2, 2});
+  auto r = a.mutable_unchecked<2>();
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) r(i, j) = M(i, j);
+  return a;
+}
+
+double finite(double v, const char *name) {
+  if (!std::isfinite(v)) throw py::value_error(std::string(name) + " must be finite, got " + std::to_string(v));
+  return v;
+}
+
+// A joint: parameters, state and the statistics of its last step.
+struct Joint {
+  ij::Model model;
+  ij::State state;
+  ij::StepStats last;
+};
+
+ij::Leg leg_of(const py::tuple &t) {
+  // (kind, target, a, b, c, e) built by infilljoint.legs
+  const std::string kind = t[0].cast<std::string>();
+  const double target = t[1].cast<double>();
+  if (kind == "ctd_u") return ij::Leg::ctd_u(target);
+  if (kind == "ctd_sigma") return ij::Leg::ctd_sigma(target);
+  if (kind == "cnd") return ij::Leg::cnd(target);
+  if (kind == "condition")
+    return ij::Leg::condition(target, t[2].cast<double>(), t[3].cast<double>(), t[4].cast<double>(),
+                              t[5].cast<double>());
+  throw py::value_error("unknown leg kind " + kind);
+}
+
+Array checked_array(py::handle h, const char *name, py::ssize_t n, bool writeable) {
+  if (!py::isinstance<Array>(h)) throw py::type_error(std::string(name) + " must be a C-contiguous float64 numpy array");
+  Array a = py::reinterpret_borrow<Array>(h);
+  if (a.ndim() != 1 || (n >= 0 && a.shape(0) != n))
+    throw py::value_error(std::string(name) + " must be one-dimensional with the length of tau");
+  if (writeable && !a.writeable()) throw py::value_error(std::string(name) + " must be writeable");
+  return a;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "Compiled core of infilljoint (C++17, Eigen). Use the infilljoint package.";
+  m.attr("version") = INFILLJOINT_VERSION;
+
+  py::class_<ij::Parameters> P(m, "Parameters", R"doc(
+Parameters of the relation: Table 2 of Duriez, Darve & Donze and the paper's
+fixed constants. Defaults in MPa and mm (moduli in MPa/mm, angles in degrees).
+Keyword arguments override defaults; invalid values raise ValueError naming
+the field. Use scaled(stress_factor, length_factor) or si() for other units.)doc");
+  P.def(py::init([](py::kwargs kw) {
+          ij::Parameters p;
+          for (auto item : kw) {
+            const std::string name = item.first.cast<std::string>();
+            const ij::ParameterField *f = ij::find_parameter(name.c_str());
+            if (!f) throw py::type_error("Parameters() got an unknown field '" + name + "'");
+            p.*(f->member) = item.second.cast<double>();
+          }
+          model_of(p);  // validates
+          return p;
+        }));
+  for (const auto &f : ij::parameter_fields) {
+    const auto member = f.member;
+    const std::string doc = std::string(f.meaning) + " [" + f.unit + "]";
+    P.def_property(
+        f.name, [member](const ij::Parameters &p) { return p.*member; },
+        [member](ij::Parameters &p, double v) {
+          ij::Parameters q = p;
+          q.*member = v;
+          model_of(q);
+          p = q;
+        },
+        doc.c_str());
+  }
+  P.def("scaled", &ij::Parameters::scaled, py::arg("stress_factor"), py::arg("length_factor"),
+        "The same relation with stresses x stress_factor and lengths x length_factor.");
+  P.def("si", [](const ij::Parameters &p) { return p.scaled(1e6, 1e-3); },
+        "The same relation in Pa and m (from the default MPa and mm).");
+  P.def_property_readonly("tan_phi", &ij::Parameters::tan_phi);
+  P.def_property_readonly("tan_phi_c", &ij::Parameters::tan_phi_c);
+  P.def_property_readonly_static("names", [](py::object) {
+    py::list l;
+    for (const auto &f : ij::parameter_fields) l.append(f.name);
+    return l;
+  });
+  P.def("to_dict", [](const ij::Parameters &p) {
+    py::dict d;
+    for (const auto &f : ij::parameter_fields) d[f.name] = p.*(f.member);
+    return d;
+  });
+  P.def("__repr__", [](const ij::Parameters &p) {
+    std::ostringstream os;
+    os.precision(10);
+    os << "Parameters(";
+    for (std::size_t i = 0; i < ij::parameter_count; ++i)
+      os << (i ? ", " : "") << ij::parameter_fields[i].name << "=" << p.*(ij::parameter_fields[i].member);
+    os << ")";
+    return os.str();
+  });
+  P.def(py::pickle(
+      [](const ij::Parameters &p) {
+        py::dict d;
+        for (const auto &f : ij::parameter_fields) d[f.name] = p.*(f.member);
+        return d;
+      },
+      [](py::dict d) {
+        ij::Parameters p;
+        for (const auto &f : ij::parameter_fields) p.*(f.member) = d[f.name].cast<double>();
+        return p;
+      }));
+
+  m.def(
+      "moduli",
+      [](const ij::Parameters &p, double tau, double sigma) {
+        const ij::Model mod = model_of(p);
+        ij::State s;
+        s.tau = finite(tau, "tau");
+        s.sigma = finite(sigma, "sigma");
+        check(ij::check_state(mod, s), "moduli");
+        const ij::ModuliPair M = ij::moduli(mod, s.tau, s.sigma);
+        return py::make_tuple(matrix(M.plus), matrix(M.minus));
+      },
+      py::arg("p"), py::arg("tau"), py::arg("sigma"),
+      R"doc(P+ and P- of eq. 11 at (tau, sigma) as numpy (2, 2) arrays
+[[G_gamma, G_u], [N_gamma, N_u]] in stress/length. For tau < 0 the mirror
+image; at tau = 0 the positive orientation.)doc");
+
+  m.def(
+      "increment",
+      [](const ij::Parameters &p, double tau, double sigma, double dgamma, double du) {
+        const ij::Model mod = model_of(p);
+        ij::State s;
+        s.tau = finite(tau, "tau");
+        s.sigma = finite(sigma, "sigma");
+        finite(dgamma, "dgamma");
+        finite(du, "du");
+        check(ij::check_state(mod, s), "increment");
+        const ij::Vector2 r = ij::increment(mod, s.tau, s.sigma, dgamma, du);
+        return py::make_tuple(r(0), r(1));
+      },
+      py::arg("p"), py::arg("tau"), py::arg("sigma"), py::arg("dgamma"), py::arg("du"),
+      "Eq. 13 evaluated once at the state: (dtau, dsigma). No substepping, no projection.");
+
+  py::class_<Joint>(m, "Joint", R"doc(
+One joint: parameters and state (tau, sigma [stress], u, gamma [length]).
+step(dgamma, du, tol) integrates one straight finite increment with error
+control (relative tol, absolute floor sigma_ref); the state is unchanged if it
+fails (ValueError for bad input, RuntimeError if tol cannot be met).)doc")
+      .def(py::init([](const ij::Parameters &p, double tau, double sigma, double u, double gamma, double opening) {
+             Joint j{model_of(p), {}, {}};
+             j.state.tau = tau;
+             j.state.sigma = sigma;
+             j.state.u = u;
+             j.state.gamma = gamma;
+             j.state.opening = opening;
+             check(ij::check_state(j.model, j.state), "Joint");
+             return j;
+           }),
+           py::arg("p"), py::arg("tau") = 0.0, py::arg("sigma") = 0.0, py::arg("u") = 0.0,
+           py::arg("gamma") = 0.0, py::arg("opening") = 0.0)
+      .def(
+          "step",
+          [](Joint &j, double dgamma, double du, double tol) {
+            ij::StepStats st;
+            check(ij::step(j.model, j.state, dgamma, du, tol, &st), "step");
+            j.last = st;
+          },
+          py::arg("dgamma"), py::arg("du"), py::arg("tol") = 1e-8)
+      .def_property_readonly("tau", [](const Joint &j) { return j.state.tau; })
+      .def_property_readonly("sigma", [](const Joint &j) { return j.state.sigma; })
+      .def_property_readonly("u", [](const Joint &j) { return j.state.u; })
+      .def_property_readonly("gamma", [](const Joint &j) { return j.state.gamma; })
+      .def_property_readonly("opening", [](const Joint &j) { return j.state.opening; })
+      .def_property_readonly("sliding", [](const Joint &j) { return (j.state.flags & ij::flag_sliding) != 0; })
+      .def_property_readonly("is_open", [](const Joint &j) { return (j.state.flags & ij::flag_open) != 0; })
+      .def_property_readonly("parameters", [](const Joint &j) { return j.model.p; })
+      .def_property_readonly("last_stats", [](const Joint &j) {
+        py::dict d;
+        d["substeps"] = j.last.substeps;
+        d["rejected"] = j.last.rejected;
+        d["events"] = j.last.events;
+        d["evaluations"] = j.last.evaluations;
+        return d;
+      })
+      .def("__repr__", [](const Joint &j) {
+        std::ostringstream os;
+        os.precision(10);
+        os << "Joint(tau=" << j.state.tau << ", sigma=" << j.state.sigma << ", u=" << j.state.u
+           << ", gamma=" << j.state.gamma << ", opening=" << j.state.opening << ")";
+        return os.str();
+      });
+
+  m.def(
+      "_drive",
+      [](const ij::Parameters &p, const std::vector<py::tuple> &legs, py::tuple start, double tol, int points) {
+        const ij::Model mod = model_of(p);
+        std::vector<ij::Leg> L;
+        for (const auto &t : legs) L.push_back(leg_of(t));
+        ij::State s;
+        s.tau = start[0].cast<double>();
+        s.sigma = start[1].cast<double>();
+        s.u = start[2].cast<double>();
+        s.gamma = start[3].cast<double>();
+        s.opening = start[4].cast<double>();
+        ij::Path path;
+        ij::StepStats st;
+        ij::Status status;
+        {
+          py::gil_scoped_release release;
+          status = ij::drive(mod, s, L, points, tol, path, &st);
+        }
+        check(status, "drive");
+        auto arr = [](const std::vector<double> &v) { return Array(static_cast<py::ssize_t>(v.size()), v.data()); };
+        py::dict stats;
+        stats["substeps"] = st.substeps;
+        stats["rejected"] = st.rejected;
+        stats["events"] = st.events;
+        stats["evaluations"] = st.evaluations;
+        return py::make_tuple(arr(path.gamma), arr(path.u), arr(path.tau), arr(path.sigma),
+                              py::make_tuple(s.tau, s.sigma, s.u, s.gamma, s.opening), stats);
+      },
+      py::arg("p"), py::arg("legs"), py::arg("start"), py::arg("tol"), py::arg("points"));
+
+  m.def(
+      "step_batch",
+      [](const ij::Parameters &p, py::handle tau, py::handle sigma, py::handle u, py::handle gamma,
+         py::handle dgamma, py::handle du, double tol, py::object opening) {
+        const ij::Model mod = model_of(p);
+        Array t = checked_array(tau, "tau", -1, true);
+        const py::ssize_t n = t.shape(0);
+        Array s = checked_array(sigma, "sigma", n, true), uu = checked_array(u, "u", n, true),
+              g = checked_array(gamma, "gamma", n, true), dg = checked_array(dgamma, "dgamma", n, false),
+              dd = checked_array(du, "du", n, false);
+        Array op;
+        if (!opening.is_none()) op = checked_array(opening, "opening", n, true);
+        py::array_t<int> status(n);
+        ij::Status first;
+        {
+          py::gil_scoped_release release;
+          first = ij::step_batch(mod, static_cast<std::size_t>(n), t.mutable_data(), s.mutable_data(),
+                                 uu.mutable_data(), g.mutable_data(), opening.is_none() ? nullptr : op.mutable_data(),
+                                 dg.data(), dd.data(), tol, status.mutable_data());
+        }
+        if (first == ij::Status::invalid_tolerance || (first == ij::Status::non_finite_input && !std::isfinite(tol)))
+          check(first, "step_batch");
+        return status;
+      },
+      py::arg("p"), py::arg("tau"), py::arg("sigma"), py::arg("u"), py::arg("gamma"), py::arg("dgamma"),
+      py::arg("du"), py::arg("tol") = 1e-8, py::arg("opening") = py::none(),
+      R"doc(Updates many contacts in place: tau, sigma, u, gamma (and opening, if
+given) are float64 arrays modified without copies; dgamma, du the increments.
+Returns an int array of status codes (0 ok; a failing contact keeps its state).)doc");
+
+  m.def("status_message", [](int c) { return std::string(ij::status_message(c)); });
+}
