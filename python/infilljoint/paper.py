@@ -1,0 +1,167 @@
+"""The relation's responses along the paper's paths (Figs. 14-17 trends).
+
+`run_paper(out)` writes one CSV per leg in the contract layout and, when
+matplotlib is installed, PNG figures; with DEM data (data/dem/index.json)
+present the DEM curves are drawn solid under the relation's dotted ones.
+"""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import _core
+from .paths import CND, CNL, CNS, CTD, drive, read_path, write_path
+
+CND_SIGMA0 = (1.0, 5.0, 10.0, 20.0)  # MPa, paper Fig. 5 / 14
+CNL_SIGMA0 = (1.0, 5.0, 10.0, 20.0)  # MPa, paper Fig. 16
+CNS_SIGMA0 = 5.0                      # MPa, paper Fig. 17
+CNS_STIFFNESS = (2.0, 10.0, 50.0)     # MPa/mm: the paper does not give its three values
+GAMMA_END = 5.0                       # mm
+CTD_SIGMA_MAX = 20.0                  # MPa
+
+
+def paper_paths(p: "_core.Parameters", tol: float = 1e-8, points: int = 200) -> dict:
+    """All paths of the paper on parameters p: name -> (kind, PathResult)."""
+    out = {}
+    ctd = drive(p, [CTD(sigma=CTD_SIGMA_MAX), CTD(sigma=0.0)], tol=tol, points=points)
+    out["ctd_virgin_load"] = ("CTD", ctd.leg(0, points))
+    out["ctd_virgin_unload"] = ("CTD", ctd.leg(1, points))
+    for s0 in CND_SIGMA0:
+        out[f"cnd_sigma{s0:04.1f}"] = ("CND", drive(p, CND(gamma=GAMMA_END), start=_core.Joint(p, sigma=s0), tol=tol, points=points))
+    for s0 in CNL_SIGMA0:
+        out[f"cnl_sigma{s0:04.1f}"] = ("CNL", drive(p, CNL(gamma=GAMMA_END), start=_core.Joint(p, sigma=s0), tol=tol, points=points))
+    for k in CNS_STIFFNESS:
+        out[f"cns_sigma{CNS_SIGMA0:04.1f}_K{k:g}"] = (
+            "CNS", drive(p, CNS(gamma=GAMMA_END, stiffness=k), start=_core.Joint(p, sigma=CNS_SIGMA0), tol=tol, points=points))
+    return out
+
+
+def _dem_curves(dem_dir: Path) -> dict:
+    """DEM legs by kind from data/dem/index.json (empty if absent)."""
+    index = dem_dir / "index.json"
+    if not index.exists():
+        return {}
+    meta = json.loads(index.read_text())
+    entries = meta.get("files", meta) if isinstance(meta, dict) else meta
+    curves = {}
+    items = entries.items() if isinstance(entries, dict) else ((e.get("file"), e) for e in entries)
+    for name, info in items:
+        if not name:
+            continue
+        f = dem_dir / name
+        if f.exists():
+            try:
+                curves[name] = (str(info.get("kind", "")).upper(), read_path(f), info)
+            except ValueError:
+                continue
+    return curves
+
+
+def _figures(paths: dict, out: Path, dem: dict) -> list:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    files = []
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+
+    def dem_of(kind):
+        return [(n, c) for n, (k, c, _info) in dem.items() if k == kind]
+
+    def finish(fig, name, title):
+        fig.suptitle(title)
+        fig.tight_layout()
+        f = out / name
+        fig.savefig(f, dpi=120)
+        plt.close(fig)
+        files.append(f)
+
+    # Fig. 14: CND
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    for i, (n, c) in enumerate(dem_of("CND")):
+        ax[0].plot(c["gamma"], c["tau"], "-", color="0.6", lw=1)
+        ax[1].plot(c["gamma"], c["sigma"], "-", color="0.6", lw=1)
+    for i, (name, (kind, r)) in enumerate(k for k in paths.items() if k[1][0] == "CND"):
+        lab = f"sigma0 = {r.sigma[0]:g} MPa"
+        ax[0].plot(r.gamma, r.tau, ":", color=colors[i], lw=2, label=lab)
+        ax[1].plot(r.gamma, r.sigma, ":", color=colors[i], lw=2, label=lab)
+    ax[0].set(xlabel="gamma (mm)", ylabel="tau (MPa)")
+    ax[1].set(xlabel="gamma (mm)", ylabel="sigma (MPa)")
+    ax[0].legend()
+    finish(fig, "fig14_cnd.png", "CND (du = 0): contractant then dilatant" + (" — DEM solid, relation dotted" if dem else ""))
+
+    # Fig. 15: CTD
+    fig, ax = plt.subplots(figsize=(5, 4))
+    for n, c in dem_of("CTD"):
+        ax.plot(c["u"], c["sigma"], "-", color="0.6", lw=1)
+    for name in ("ctd_virgin_load", "ctd_virgin_unload"):
+        r = paths[name][1]
+        ax.plot(r.u, r.sigma, ":", lw=2, label=name.replace("_", " "))
+    ax.set(xlabel="u (mm)", ylabel="sigma (MPa)")
+    ax.legend()
+    finish(fig, "fig15_ctd.png", "CTD from the virgin state")
+
+    # Fig. 16: CNL
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    for n, c in dem_of("CNL"):
+        ax[0].plot(c["gamma"], c["u"] - c["u"][0], "-", color="0.6", lw=1)
+        ax[1].plot(c["gamma"], c["tau"], "-", color="0.6", lw=1)
+    for i, (name, (kind, r)) in enumerate(k for k in paths.items() if k[1][0] == "CNL"):
+        lab = f"sigma0 = {r.sigma[0]:g} MPa"
+        ax[0].plot(r.gamma, r.u, ":", color=colors[i], lw=2, label=lab)
+        ax[1].plot(r.gamma, r.tau, ":", color=colors[i], lw=2, label=lab)
+    ax[0].set(xlabel="gamma (mm)", ylabel="u (mm), < 0: dilation")
+    ax[1].set(xlabel="gamma (mm)", ylabel="tau (MPa)")
+    ax[1].legend()
+    finish(fig, "fig16_cnl.png", "CNL (sigma held): no peak of tau")
+
+    # Fig. 17: CNS
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    for n, c in dem_of("CNS"):
+        ax[0].plot(c["gamma"], c["tau"], "-", color="0.6", lw=1)
+        ax[1].plot(c["gamma"], c["sigma"], "-", color="0.6", lw=1)
+    for i, (name, (kind, r)) in enumerate(k for k in paths.items() if k[1][0] == "CNS"):
+        lab = "K = " + name.split("_K")[1] + " MPa/mm"
+        ax[0].plot(r.gamma, r.tau, ":", color=colors[i], lw=2, label=lab)
+        ax[1].plot(r.gamma, r.sigma, ":", color=colors[i], lw=2, label=lab)
+    ax[0].set(xlabel="gamma (mm)", ylabel="tau (MPa)")
+    ax[1].set(xlabel="gamma (mm)", ylabel="sigma (MPa)")
+    ax[0].legend()
+    finish(fig, "fig17_cns.png", f"CNS from sigma0 = {CNS_SIGMA0:g} MPa: stiffer K, stiffer response")
+    return files
+
+
+def run_paper(out, p=None, tol: float = 1e-8, points: int = 200, dem_dir=None, plots: bool = True, log=print) -> dict:
+    """Writes the paper's paths (CSV, PNG) into `out`; returns a summary."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    p = p or _core.Parameters()
+    t0 = time.perf_counter()
+    paths = paper_paths(p, tol=tol, points=points)
+    elapsed = time.perf_counter() - t0
+    for name, (_kind, r) in paths.items():
+        write_path(out / f"{name}.csv", r.gamma, r.u, r.tau, r.sigma)
+    summary = {"parameters": p.to_dict(), "tol": tol, "points": points, "seconds": elapsed, "paths": {}}
+    for name, (kind, r) in paths.items():
+        summary["paths"][name] = {
+            "kind": kind, "sigma0": float(r.sigma[0]), "tau_end": float(r.tau[-1]),
+            "sigma_end": float(r.sigma[-1]), "u_end": float(r.u[-1]),
+            "tau_peak_before_end": bool(np.max(r.tau) > r.tau[-1] * (1 + 1e-6) + 1e-12),
+        }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    log(f"computed {len(paths)} paths in {elapsed:.3f} s (tol {tol:g}, {points} rows per leg)")
+    dem = _dem_curves(Path(dem_dir)) if dem_dir else {}
+    if dem:
+        log(f"DEM data: {len(dem)} legs from {dem_dir}")
+    figures = []
+    if plots:
+        try:
+            figures = _figures(paths, out, dem)
+        except ImportError:
+            log("matplotlib not installed: CSV only (pip install 'infilljoint[plot]' for figures)")
+    summary["figures"] = [str(f) for f in figures]
+    return summary
