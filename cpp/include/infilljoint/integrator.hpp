@@ -418,6 +418,11 @@ class Segment {
         k[0] = k0;
         if (!step(z0, k, th * h, zt, et)) return false;
         const double gt = event_value(ev[i], zt);
+        // Converged (|g| at rounding level, either side): the event is at th.
+        if (!flow_event && std::fabs(gt) <= 1e-15 * (m_.stress_scale + std::fabs(z0(0)) + std::fabs(z0(1)))) {
+          hi = th; ghi = gt; zhi = zt;
+          break;
+        }
         if (gt < 0.0 || (gt == 0.0 && !flow_event)) {
           hi = th; ghi = gt; zhi = zt;
           if (side == -1) glo *= 0.5;
@@ -428,8 +433,6 @@ class Segment {
           if (side == 1) ghi *= 0.5;
           side = 1;
         }
-        if (!flow_event && std::fabs(gt) <= 1e-15 * (m_.stress_scale + std::fabs(z0(0)) + std::fabs(z0(1))))
-          break;
       }
       if (hi < theta_out) {
         theta_out = hi;
