@@ -294,8 +294,19 @@ class Segment {
   }
 
   double error_norm(const Vector3 &z0, const Vector3 &z1, const Vector3 &err) const {
-    const double ws = normal_only_ ? std::pow(m_.stress_scale, one_minus_n_) : m_.stress_scale;
-    const double scale[3] = {m_.stress_scale, ws, m_.length_scale};
+    // Absolute floor of the stresses: sigma_ref, but below sigma_ref it
+    // shrinks like (sigma/sigma_ref)^n. dsigma/du ~ sigma^n is not Lipschitz
+    // at 0, so an absolute error made at small sigma grows like
+    // (sigma_end/sigma)^n along the increment (a single step from the apex
+    // was off by ~100 tol); this floor bounds the error in s = sigma^(1-n),
+    // as the pure normal increments do.
+    double floor = m_.stress_scale;
+    if (!normal_only_) {
+      const double sig = std::max(std::fabs(z0(1)), std::fabs(z1(1)));
+      if (sig < m_.stress_scale) floor *= std::pow(sig / m_.stress_scale, m_.p.normal_exponent);
+    }
+    const double ws = normal_only_ ? std::pow(m_.stress_scale, one_minus_n_) : floor;
+    const double scale[3] = {floor, ws, m_.length_scale};
     double e = 0.0;
     for (int i = 0; i < 3; ++i) {
       const double tol_i = opt_.tol * (scale[i] + std::max(std::fabs(z0(i)), std::fabs(z1(i))));
