@@ -93,6 +93,35 @@ IJ_API int ij_moduli(const ij_model *model, double tau, double sigma, double plu
 IJ_API const char *ij_status_message(int code);
 IJ_API const char *ij_version(void);
 
+/* ---- 3D joints (two shear components; see docs/block-code.md) ----------
+ * The shear increment splits along and across the current shear stress: the
+ * part along it follows the paper's relation, the part across it turns tau
+ * at G_gamma0 without changing |tau|. For a fixed shear direction this is
+ * exactly the 2D relation; it is isotropic in the joint plane and keeps
+ * |tau| <= sigma tan(phi). */
+typedef struct ij_state3d {
+  double tau1, tau2;     /* shear stress components in the joint plane */
+  double sigma;          /* normal stress, > 0 in compression */
+  double u;              /* normal relative displacement, > 0 in closure */
+  double gamma1, gamma2; /* shear relative displacement components */
+  double opening;        /* internal: extension past sigma = 0 (> 0: open) */
+  uint32_t flags;        /* IJ_FLAG_* */
+  uint32_t reserved;
+} ij_state3d;
+
+/* A closed 3D joint at (tau1, tau2, sigma), u = gamma = 0. */
+IJ_API int ij_state3d_init(const ij_model *model, ij_state3d *state, double tau1, double tau2, double sigma);
+/* One straight 3D increment (dgamma1, dgamma2, du) with error control tol. */
+IJ_API int ij_step3d(const ij_model *model, ij_state3d *state, double dgamma1, double dgamma2, double du,
+                     double tol);
+/* A shear increment under a normal spring of stiffness K >= 0 (stress per
+ * length): dsigma = -K du, du follows (K = 0: constant normal load). */
+IJ_API int ij_step3d_cns(const ij_model *model, ij_state3d *state, double dgamma1, double dgamma2, double K,
+                         double tol);
+/* n 3D contacts, as ij_step_batch. */
+IJ_API int ij_step3d_batch(const ij_model *model, size_t n, ij_state3d *states, const double *dgamma1,
+                           const double *dgamma2, const double *du, double tol, int *status);
+
 #ifdef __cplusplus
 }
 #endif

@@ -120,3 +120,46 @@ const char *ij_status_message(int c) { return ij::status_message(c); }
 const char *ij_version(void) { return INFILLJOINT_VERSION; }
 
 }  // extern "C"
+
+// ---- 3D joints ----------------------------------------------------------
+#include "infilljoint/joint3d.hpp"
+
+static_assert(sizeof(ij_state3d) == sizeof(ij::State3D), "ij_state3d must mirror infilljoint::State3D");
+static_assert(offsetof(ij_state3d, sigma) == offsetof(ij::State3D, sigma), "layout");
+static_assert(offsetof(ij_state3d, gamma1) == offsetof(ij::State3D, gamma1), "layout");
+static_assert(offsetof(ij_state3d, opening) == offsetof(ij::State3D, opening), "layout");
+static_assert(offsetof(ij_state3d, flags) == offsetof(ij::State3D, flags), "layout");
+
+extern "C" {
+
+int ij_state3d_init(const ij_model *model, ij_state3d *state, double tau1, double tau2, double sigma) {
+  if (!model || !state) return IJ_E_NULL;
+  ij::State3D s;
+  s.tau1 = tau1;
+  s.tau2 = tau2;
+  s.sigma = sigma;
+  if (const ij::Status st = ij::check_state(model->model, s); st != ij::Status::ok) return code(st);
+  *reinterpret_cast<ij::State3D *>(state) = s;
+  return IJ_OK;
+}
+
+int ij_step3d(const ij_model *model, ij_state3d *state, double dgamma1, double dgamma2, double du, double tol) {
+  if (!model || !state) return IJ_E_NULL;
+  return code(ij::step3d(model->model, *reinterpret_cast<ij::State3D *>(state), dgamma1, dgamma2, du, tol));
+}
+
+int ij_step3d_cns(const ij_model *model, ij_state3d *state, double dgamma1, double dgamma2, double K, double tol) {
+  if (!model || !state) return IJ_E_NULL;
+  return code(ij::step3d_cns(model->model, *reinterpret_cast<ij::State3D *>(state), dgamma1, dgamma2, K, tol));
+}
+
+int ij_step3d_batch(const ij_model *model, size_t n, ij_state3d *states, const double *dgamma1,
+                    const double *dgamma2, const double *du, double tol, int *status) {
+  if (!model) return IJ_E_NULL;
+  if (n == 0) return IJ_OK;
+  if (!states || !dgamma1 || !dgamma2 || !du) return IJ_E_NULL;
+  return code(ij::step3d_batch(model->model, n, reinterpret_cast<ij::State3D *>(states), dgamma1, dgamma2, du,
+                               tol, status));
+}
+
+}  // extern "C"

@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path as _Path
 
 from ._core import Joint, Parameters, increment, moduli, status_message, step_batch
+from ._core import Joint3D
 from ._core import version as __version__
 from .paths import CND, CNL, CNS, CTD, Mixed, PathResult, drive, read_path, write_path
 

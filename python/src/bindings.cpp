@@ -10,6 +10,7 @@
 #include <string>
 
 #include "infilljoint/infilljoint.hpp"
+#include "infilljoint/joint3d.hpp"
 
 namespace py = pybind11;
 namespace ij = infilljoint;
@@ -293,4 +294,60 @@ given) are float64 arrays modified without copies; dgamma, du the increments.
 Returns an int array of status codes (0 ok; a failing contact keeps its state).)doc");
 
   m.def("status_message", [](int c) { return std::string(ij::status_message(c)); });
+
+  {  // 3D joints (two shear components): docs/block-code.md
+    struct Joint3D {
+      ij::Model model;
+      ij::State3D state;
+    };
+    py::class_<Joint3D>(m, "Joint3D", R"doc(
+One 3D joint: shear stress (tau1, tau2) and shear displacement (gamma1,
+gamma2) in the joint plane, sigma, u as in Joint. The shear increment splits
+along the current shear stress (the paper's relation) and across it (tau
+turns at G_gamma0, |tau| kept). step(dgamma1, dgamma2, du) is a straight
+increment; step_cns(dgamma1, dgamma2, stiffness=0) holds
+sigma = sigma_start - K (u - u_start) (K = 0: constant normal load).)doc")
+        .def(py::init([](const ij::Parameters &p, std::pair<double, double> tau, double sigma, double u,
+                         std::pair<double, double> gamma) {
+               Joint3D j{model_of(p), {}};
+               j.state.tau1 = tau.first;
+               j.state.tau2 = tau.second;
+               j.state.sigma = sigma;
+               j.state.u = u;
+               j.state.gamma1 = gamma.first;
+               j.state.gamma2 = gamma.second;
+               check(ij::check_state(j.model, j.state), "Joint3D");
+               return j;
+             }),
+             py::arg("p"), py::arg("tau") = std::make_pair(0.0, 0.0), py::arg("sigma") = 0.0, py::arg("u") = 0.0,
+             py::arg("gamma") = std::make_pair(0.0, 0.0))
+        .def("step",
+             [](Joint3D &j, double dg1, double dg2, double du, double tol) {
+               check(ij::step3d(j.model, j.state, dg1, dg2, du, tol), "step");
+             },
+             py::arg("dgamma1"), py::arg("dgamma2"), py::arg("du"), py::arg("tol") = 1e-8)
+        .def("step_cns",
+             [](Joint3D &j, double dg1, double dg2, double K, double tol) {
+               check(ij::step3d_cns(j.model, j.state, dg1, dg2, K, tol), "step_cns");
+             },
+             py::arg("dgamma1"), py::arg("dgamma2"), py::arg("stiffness") = 0.0, py::arg("tol") = 1e-8)
+        .def_property_readonly("tau", [](const Joint3D &j) { return py::make_tuple(j.state.tau1, j.state.tau2); })
+        .def_property_readonly("gamma", [](const Joint3D &j) { return py::make_tuple(j.state.gamma1, j.state.gamma2); })
+        .def_property_readonly("tau1", [](const Joint3D &j) { return j.state.tau1; })
+        .def_property_readonly("tau2", [](const Joint3D &j) { return j.state.tau2; })
+        .def_property_readonly("gamma1", [](const Joint3D &j) { return j.state.gamma1; })
+        .def_property_readonly("gamma2", [](const Joint3D &j) { return j.state.gamma2; })
+        .def_property_readonly("sigma", [](const Joint3D &j) { return j.state.sigma; })
+        .def_property_readonly("u", [](const Joint3D &j) { return j.state.u; })
+        .def_property_readonly("opening", [](const Joint3D &j) { return j.state.opening; })
+        .def_property_readonly("sliding", [](const Joint3D &j) { return (j.state.flags & ij::flag_sliding) != 0; })
+        .def_property_readonly("is_open", [](const Joint3D &j) { return (j.state.flags & ij::flag_open) != 0; })
+        .def("__repr__", [](const Joint3D &j) {
+          std::ostringstream os;
+          os.precision(10);
+          os << "Joint3D(tau=(" << j.state.tau1 << ", " << j.state.tau2 << "), sigma=" << j.state.sigma
+             << ", u=" << j.state.u << ", gamma=(" << j.state.gamma1 << ", " << j.state.gamma2 << "))";
+          return os.str();
+        });
+  }
 }

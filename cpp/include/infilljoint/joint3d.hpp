@@ -1,0 +1,229 @@
+// The relation in 3D: two shear components in the joint plane (docs/block-code.md).
+//
+// The paper's relation is written for one shear axis. In 3D the shear stress
+// tau and the shear increment dgamma are vectors in the joint plane. With
+// e = tau/|tau| (or dgamma/|dgamma| when tau = 0) the increment splits into
+//
+//   along tau:   dgamma_par  = dgamma . e     -> the paper's 2D relation in
+//                (|tau|, sigma, u) with the increment (dgamma_par, du)
+//   across tau:  dgamma_perp = dgamma - dgamma_par e
+//                -> d tau = G_gamma0 dgamma_perp, a rotation of tau that keeps
+//                   |tau| (to first order) and does not change sigma.
+//
+// Why: (i) for a fixed shear direction tau stays on that axis, dgamma_perp = 0
+// and the 2D relation is recovered exactly (the integrator below then makes
+// exactly one call of the 2D step); (ii) everything is built from vectors,
+// so the form is isotropic in the plane; (iii) |tau| only changes through the
+// 2D relation, which keeps |tau| <= sigma tan(phi), and the rotation does
+// not change |tau|; (iv) at x = 0 the 2D moduli are G_gamma^+ = G_gamma^- =
+// G_gamma0, so near tau = 0 the form is isotropic elastic with G_gamma0 in
+// every direction, and on the Mohr-Coulomb line the rotation rate
+// G_gamma0 |dgamma_perp| / |tau| is that of the radial return of an elastic -
+// perfectly plastic Coulomb joint with shear stiffness G_gamma0: the shear
+// stress turns towards the slip direction.
+//
+// Along a finite increment the two parts are two exactly solvable flows: the
+// 2D relation with e fixed (integrated by infilljoint::advance) and the
+// rotation with |tau| fixed (closed form: tan(psi/2) decays like
+// exp(-G_gamma0 |dgamma| p / |tau|), psi the angle from dgamma to tau). They
+// are combined by Strang splitting (half rotation, 2D step, half rotation)
+// with step-doubling error control at the tolerance of the step.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "integrator.hpp"
+
+namespace infilljoint {
+
+// One 3D contact. Same layout as ij_state3d of the C ABI.
+struct State3D {
+  double tau1 = 0.0, tau2 = 0.0;      // shear stress components in the joint plane
+  double sigma = 0.0;                 // normal stress, > 0 in compression
+  double u = 0.0;                     // normal relative displacement, > 0 in closure
+  double gamma1 = 0.0, gamma2 = 0.0;  // shear relative displacement components
+  double opening = 0.0;               // extension past sigma = 0 (> 0: open)
+  std::uint32_t flags = 0;            // StateFlag
+  std::uint32_t reserved = 0;
+};
+
+// How the normal direction of a 3D increment is controlled.
+struct Control3D {
+  double dgamma1 = 0.0, dgamma2 = 0.0;
+  double du = 0.0;          // straight: the normal increment
+  bool mixed = false;       // mixed: du solves dsigma + K du = 0 (CNS; K = 0 is CNL)
+  double K = 0.0;
+  static Control3D straight(double dg1, double dg2, double du) { return {dg1, dg2, du, false, 0.0}; }
+  static Control3D cns(double dg1, double dg2, double K) { return {dg1, dg2, 0.0, true, K}; }
+};
+
+inline Status check_state(const Model &m, State3D &s) noexcept {
+  if (!std::isfinite(s.tau1) || !std::isfinite(s.tau2) || !std::isfinite(s.sigma) || !std::isfinite(s.u) ||
+      !std::isfinite(s.gamma1) || !std::isfinite(s.gamma2) || !std::isfinite(s.opening))
+    return Status::non_finite_input;
+  if (s.sigma < 0.0 || s.opening < 0.0) return Status::invalid_state;
+  const double T = std::hypot(s.tau1, s.tau2);
+  if (s.opening > 0.0 && (s.sigma != 0.0 || T != 0.0)) return Status::invalid_state;
+  const double limit = m.t * s.sigma;
+  if (T > limit) {
+    if (T > limit * (1.0 + line_slack)) return Status::invalid_state;
+    const double k = limit / T;
+    s.tau1 *= k;
+    s.tau2 *= k;
+  }
+  return Status::ok;
+}
+
+namespace detail3d {
+
+// |sin| of the angle between tau and dgamma below which they count as aligned.
+constexpr double aligned_sine = 1e-13;
+
+// Rotation flow over an increment a = (a1, a2): tau turns towards a at the
+// rate G_gamma0 |a_perp| / |tau|, |tau| fixed. Closed form.
+inline void rotate(const Model &m, State3D &s, double a1, double a2) noexcept {
+  const double T = std::hypot(s.tau1, s.tau2);
+  const double A = std::hypot(a1, a2);
+  if (T == 0.0 || A == 0.0) return;
+  const double c = (a1 * s.tau1 + a2 * s.tau2) / (A * T);   // cos psi
+  const double sn = (a1 * s.tau2 - a2 * s.tau1) / (A * T);  // sin psi, psi from a to tau
+  if (std::fabs(sn) <= aligned_sine) return;                // on the axis of a: no rotation
+  const double psi0 = std::atan2(sn, c);
+  const double k = m.p.G_gamma0 * A / T;
+  const double psi = 2.0 * std::atan(std::tan(0.5 * psi0) * std::exp(-k));
+  const double cp = std::cos(psi), sp = std::sin(psi);
+  // tau = T R(psi) a_hat
+  const double h1 = a1 / A, h2 = a2 / A;
+  s.tau1 = T * (cp * h1 - sp * h2);
+  s.tau2 = T * (sp * h1 + cp * h2);
+}
+
+// The 2D flow along the current axis e (e fixed): the paper's relation for
+// the signed stress along e, increment (dgamma . e, du) or mixed control.
+inline Status along(const Model &m, State3D &s, const Control3D &c, double h, const StepOptions &opt,
+                    StepStats *stats) {
+  const double dg1 = h * c.dgamma1, dg2 = h * c.dgamma2;
+  const double T = std::hypot(s.tau1, s.tau2);
+  double e1, e2;
+  if (T > 0.0) { e1 = s.tau1 / T; e2 = s.tau2 / T; }
+  else {
+    const double G = std::hypot(dg1, dg2);
+    if (G > 0.0) { e1 = dg1 / G; e2 = dg2 / G; }
+    else { e1 = 1.0; e2 = 0.0; }
+  }
+  const double dpar = dg1 * e1 + dg2 * e2;
+  State w;
+  w.tau = T;
+  w.sigma = s.sigma;
+  w.u = s.u;
+  w.gamma = 0.0;
+  w.opening = s.opening;
+  const Control ctl = c.mixed ? Control::condition(dpar, 0.0, 1.0, 0.0, c.K) : Control::straight(dpar, h * c.du);
+  const Status st = advance(m, w, ctl, opt, stats);
+  if (st != Status::ok) return st;
+  s.tau1 = w.tau * e1;
+  s.tau2 = w.tau * e2;
+  s.sigma = w.sigma;
+  s.u = w.u;
+  s.opening = w.opening;
+  s.flags = w.flags;
+  return Status::ok;
+}
+
+// One Strang step over the fraction h of the increment (gamma not updated).
+inline Status strang(const Model &m, State3D &s, const Control3D &c, double h, const StepOptions &opt,
+                     StepStats *stats) {
+  rotate(m, s, 0.5 * h * c.dgamma1, 0.5 * h * c.dgamma2);
+  if (const Status st = along(m, s, c, h, opt, stats); st != Status::ok) return st;
+  rotate(m, s, 0.5 * h * c.dgamma1, 0.5 * h * c.dgamma2);
+  return Status::ok;
+}
+
+}  // namespace detail3d
+
+// One finite 3D increment with error control tol. `s` changes only on success.
+inline Status advance3d(const Model &m, State3D &s, const Control3D &c, double tol,
+                        StepStats *stats = nullptr, long max_substeps = 100000) {
+  if (!(tol > 0.0 && tol < 1.0)) return std::isfinite(tol) ? Status::invalid_tolerance : Status::non_finite_input;
+  if (!std::isfinite(c.dgamma1) || !std::isfinite(c.dgamma2) || !std::isfinite(c.du) || !std::isfinite(c.K))
+    return Status::non_finite_input;
+  State3D w = s;
+  if (const Status st = check_state(m, w); st != Status::ok) return st;
+  StepOptions opt;
+  opt.tol = tol;
+  const double T = std::hypot(w.tau1, w.tau2), G = std::hypot(c.dgamma1, c.dgamma2);
+  const bool aligned =
+      T == 0.0 || G == 0.0 || std::fabs(c.dgamma1 * w.tau2 - c.dgamma2 * w.tau1) <= detail3d::aligned_sine * G * T;
+  if (aligned) {
+    // tau stays on the axis of dgamma along the whole increment: exactly 2D.
+    if (const Status st = detail3d::along(m, w, c, 1.0, opt, stats); st != Status::ok) return st;
+  } else {
+    double p = 0.0, h = 1.0;
+    long n = 0;
+    while (p < 1.0) {
+      if (++n > max_substeps) return Status::too_many_substeps;
+      const bool last = h >= 1.0 - p;
+      if (last) h = 1.0 - p;
+      State3D a = w, b = w;
+      Status st = detail3d::strang(m, a, c, h, opt, stats);
+      if (st == Status::ok) st = detail3d::strang(m, b, c, 0.5 * h, opt, stats);
+      if (st == Status::ok) st = detail3d::strang(m, b, c, 0.5 * h, opt, stats);
+      if (st != Status::ok) return st;
+      const double ss = m.stress_scale, ls = m.length_scale;
+      const double e = std::max({std::hypot(a.tau1 - b.tau1, a.tau2 - b.tau2) / (tol * (ss + std::hypot(b.tau1, b.tau2))),
+                                 std::fabs(a.sigma - b.sigma) / (tol * (ss + b.sigma)),
+                                 std::fabs(a.u - b.u) / (tol * (ls + std::fabs(b.u)))});
+      const double grow = e > 0.0 ? 0.9 * std::pow(e, -1.0 / 3.0) : 4.0;
+      if (e <= 1.0) {
+        const std::uint32_t fl = b.flags;
+        w = b;
+        w.flags = fl;
+        p = last ? 1.0 : p + h;
+        h *= std::min(4.0, grow);
+      } else {
+        h *= std::max(0.2, std::min(0.9, grow));
+        if (!(h > 1e-12)) return Status::too_many_substeps;
+      }
+    }
+  }
+  w.gamma1 = s.gamma1 + c.dgamma1;
+  w.gamma2 = s.gamma2 + c.dgamma2;
+  if (!std::isfinite(w.tau1) || !std::isfinite(w.tau2) || !std::isfinite(w.sigma) || !std::isfinite(w.u))
+    return Status::too_many_substeps;
+  s = w;
+  return Status::ok;
+}
+
+// A straight increment (dgamma1, dgamma2, du).
+inline Status step3d(const Model &m, State3D &s, double dgamma1, double dgamma2, double du, double tol = 1e-8,
+                     StepStats *stats = nullptr) {
+  return advance3d(m, s, Control3D::straight(dgamma1, dgamma2, du), tol, stats);
+}
+
+// A shear increment under a normal spring: sigma = sigma_start - K (u - u_start)
+// (K = 0: constant normal load); du follows.
+inline Status step3d_cns(const Model &m, State3D &s, double dgamma1, double dgamma2, double K, double tol = 1e-8,
+                         StepStats *stats = nullptr) {
+  if (!std::isfinite(K)) return Status::non_finite_input;
+  if (K < 0.0) return Status::invalid_leg;
+  return advance3d(m, s, Control3D::cns(dgamma1, dgamma2, K), tol, stats);
+}
+
+// Many 3D contacts (the 3DEC-style update of a time step).
+inline Status step3d_batch(const Model &m, std::size_t n, State3D *states, const double *dgamma1,
+                           const double *dgamma2, const double *du, double tol, int *status) {
+  if (!(tol > 0.0 && tol < 1.0)) return std::isfinite(tol) ? Status::invalid_tolerance : Status::non_finite_input;
+  Status first = Status::ok;
+  for (std::size_t i = 0; i < n; ++i) {
+    Status st = Status::ok;
+    if (dgamma1[i] != 0.0 || dgamma2[i] != 0.0 || du[i] != 0.0)
+      st = step3d(m, states[i], dgamma1[i], dgamma2[i], du[i], tol);
+    if (status) status[i] = static_cast<int>(st);
+    if (st != Status::ok && first == Status::ok) first = st;
+  }
+  return first;
+}
+
+}  // namespace infilljoint
