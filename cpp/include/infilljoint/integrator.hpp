@@ -66,6 +66,7 @@ class Segment {
   Segment(const Model &m, const Control &ctl, const StepOptions &opt, double o)
       : m_(m), ctl_(ctl), opt_(opt), o_(o), normal_only_(!ctl.mixed && ctl.dgamma == 0.0) {
     one_minus_n_ = 1.0 - m.p.normal_exponent;
+    flip_slack_ = opt.tol * m.stress_scale;  // the absolute error floor
   }
 
   enum class End { complete, apex, stopped, failed, no_root };
@@ -357,21 +358,26 @@ class Segment {
 
   double event_value(int ev, const Vector3 &z) {
     const Local l = local(z);
+    // Signed sigma (w < 0 past the apex) for the stop event; the ratio
+    // events use sigma >= 0, else an overshoot past the apex would read as
+    // crossing x = tan(phi_c) at tau' = 0.
     const double sigma = normal_only_ ? (z(1) > 0 ? to_sigma(z(1)) : z(1)) : z(1);
+    const double sigma_pos = std::max(sigma, 0.0);
     switch (ev) {
-      case ev_up_tc: return m_.tc * sigma - z(0);
-      case ev_down_tc: return z(0) - m_.tc * sigma;
-      case ev_line: return m_.t * sigma - z(0);
+      case ev_up_tc: return m_.tc * sigma_pos - z(0);
+      case ev_down_tc: return z(0) - m_.tc * sigma_pos;
+      case ev_line: return m_.t * sigma_pos - z(0);
       case ev_leave_line: return stays_on_line(l) ? 1.0 : -1.0;
       case ev_slide_to_c: return h_of(Mode::contractant, l, m_.tc);
       case ev_slide_to_d: return -h_of(Mode::dilatant, l, m_.tc);
-      case ev_flip: return z(0);
+      case ev_flip: return z(0) + flip_slack_;  // within the error floor: clamped, not flipped
       case ev_apex: return z(1);
       case ev_stop: return (opt_.sigma_stop - sigma) * stop_sign_;
       default: return 1.0;
     }
   }
   double stop_sign_ = 0.0;
+  double flip_slack_ = 0.0;
 
  public:
   void set_stop_sign(double s) { stop_sign_ = s; }
@@ -481,7 +487,13 @@ class Segment {
       case ev_slide_to_d: mode_ = Mode::dilatant; break;
       case ev_flip:
         z(0) = 0.0;
-        o_ = -o_;
+        // Near the apex the flow is stiff (x = tau'/sigma with sigma -> 0):
+        // a crossing at sigma below the error floor is the apex itself.
+        if (to_sigma(z(1)) <= flip_slack_) {
+          z(1) = 0.0;
+          return End::apex;
+        }
+        o_ = orientation(0.0, ctl_.dgamma);
         mode_ = m_.tc > 0 ? Mode::contractant : Mode::dilatant;
         break;
       case ev_apex:
@@ -490,7 +502,7 @@ class Segment {
         return End::apex;
       case ev_stop:
         z(1) = to_w(opt_.sigma_stop);
-        if (z(0) > m_.t * opt_.sigma_stop) z(0) = m_.t * opt_.sigma_stop;
+        z(0) = std::clamp(z(0), 0.0, m_.t * opt_.sigma_stop);
         return End::stopped;
     }
     return End::complete;
