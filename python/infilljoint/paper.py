@@ -80,24 +80,29 @@ def _figures(paths: dict, out: Path, dem: dict) -> list:
         plt.close(fig)
         files.append(f)
 
-    # Fig. 14: CND
-    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
-    for i, (n, c) in enumerate(dem_of("CND")):
-        ax[0].plot(c["gamma"], c["tau"], "-", color="0.6", lw=1)
-        ax[1].plot(c["gamma"], c["sigma"], "-", color="0.6", lw=1)
-    for i, (name, (kind, r)) in enumerate(k for k in paths.items() if k[1][0] == "CND"):
-        lab = f"sigma0 = {r.sigma[0]:g} MPa"
-        ax[0].plot(r.gamma, r.tau, ":", color=colors[i], lw=2, label=lab)
-        ax[1].plot(r.gamma, r.sigma, ":", color=colors[i], lw=2, label=lab)
-    ax[0].set(xlabel="gamma (mm)", ylabel="tau (MPa)")
-    ax[1].set(xlabel="gamma (mm)", ylabel="sigma (MPa)")
-    ax[0].legend()
-    finish(fig, "fig14_cnd.png", "CND (du = 0): contractant then dilatant" + (" — DEM solid, relation dotted" if dem else ""))
+    def shear_figure(kind, panels, label, name, title):
+        """Two panels against gamma; panels = ((column, ylabel), ...)."""
+        fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+        for _n, c in dem_of(kind):
+            for a, (col, _lab) in zip(ax, panels):
+                y = c[col] - c[col][0] if col == "u" else c[col]
+                a.plot(c["gamma"], y, "-", color="0.6", lw=1)
+        for i, (pname, (_kind, r)) in enumerate(k for k in paths.items() if k[1][0] == kind):
+            for a, (col, _lab) in zip(ax, panels):
+                a.plot(r.gamma, getattr(r, col), ":", color=colors[i % len(colors)], lw=2, label=label(pname, r))
+        for a, (_col, lab) in zip(ax, panels):
+            a.set(xlabel="gamma (mm)", ylabel=lab)
+        ax[0].legend()
+        finish(fig, name, title + (" — DEM solid, relation dotted" if dem else ""))
 
-    # Fig. 15: CTD
+    by_sigma0 = lambda _name, r: f"sigma0 = {r.sigma[0]:g} MPa"
+    shear_figure("CND", (("tau", "tau (MPa)"), ("sigma", "sigma (MPa)")), by_sigma0, "fig14_cnd.png",
+                 "CND (du = 0): contractant then dilatant")
+    # CTD (the paper's Figs. 3 and 15)
     fig, ax = plt.subplots(figsize=(5, 4))
     for n, c in dem_of("CTD"):
-        ax.plot(c["u"], c["sigma"], "-", color="0.6", lw=1)
+        if "virgin" in n:  # the sheared-state CTD legs belong to the calibration figures
+            ax.plot(c["u"], c["sigma"], "-", color="0.6", lw=1)
     for name in ("ctd_virgin_load", "ctd_virgin_unload"):
         r = paths[name][1]
         ax.plot(r.u, r.sigma, ":", lw=2, label=name.replace("_", " "))
@@ -105,33 +110,11 @@ def _figures(paths: dict, out: Path, dem: dict) -> list:
     ax.legend()
     finish(fig, "fig15_ctd.png", "CTD from the virgin state")
 
-    # Fig. 16: CNL
-    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
-    for n, c in dem_of("CNL"):
-        ax[0].plot(c["gamma"], c["u"] - c["u"][0], "-", color="0.6", lw=1)
-        ax[1].plot(c["gamma"], c["tau"], "-", color="0.6", lw=1)
-    for i, (name, (kind, r)) in enumerate(k for k in paths.items() if k[1][0] == "CNL"):
-        lab = f"sigma0 = {r.sigma[0]:g} MPa"
-        ax[0].plot(r.gamma, r.u, ":", color=colors[i], lw=2, label=lab)
-        ax[1].plot(r.gamma, r.tau, ":", color=colors[i], lw=2, label=lab)
-    ax[0].set(xlabel="gamma (mm)", ylabel="u (mm), < 0: dilation")
-    ax[1].set(xlabel="gamma (mm)", ylabel="tau (MPa)")
-    ax[1].legend()
-    finish(fig, "fig16_cnl.png", "CNL (sigma held): no peak of tau")
-
-    # Fig. 17: CNS
-    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
-    for n, c in dem_of("CNS"):
-        ax[0].plot(c["gamma"], c["tau"], "-", color="0.6", lw=1)
-        ax[1].plot(c["gamma"], c["sigma"], "-", color="0.6", lw=1)
-    for i, (name, (kind, r)) in enumerate(k for k in paths.items() if k[1][0] == "CNS"):
-        lab = "K = " + name.split("_K")[1] + " MPa/mm"
-        ax[0].plot(r.gamma, r.tau, ":", color=colors[i], lw=2, label=lab)
-        ax[1].plot(r.gamma, r.sigma, ":", color=colors[i], lw=2, label=lab)
-    ax[0].set(xlabel="gamma (mm)", ylabel="tau (MPa)")
-    ax[1].set(xlabel="gamma (mm)", ylabel="sigma (MPa)")
-    ax[0].legend()
-    finish(fig, "fig17_cns.png", f"CNS from sigma0 = {CNS_SIGMA0:g} MPa: stiffer K, stiffer response")
+    shear_figure("CNL", (("u", "u (mm), < 0: dilation"), ("tau", "tau (MPa)")), by_sigma0, "fig16_cnl.png",
+                 "CNL (sigma held): no peak of tau")
+    shear_figure("CNS", (("tau", "tau (MPa)"), ("sigma", "sigma (MPa)")),
+                 lambda name, _r: "K = " + name.split("_K")[1] + " MPa/mm", "fig17_cns.png",
+                 f"CNS from sigma0 = {CNS_SIGMA0:g} MPa: stiffer K, stiffer response")
     return files
 
 
