@@ -101,8 +101,17 @@ class Segment {
       // Accepted: look for a mode switch inside the step.
       int which = -1;
       double theta = 1.0;
-      Vector3 z_event;
-      if (!locate_events(z, k, h, z1, which, theta, z_event)) return fail_end();
+      Vector3 z_event, err_event;
+      if (!locate_events(z, k, h, z1, err, which, theta, z_event, err_event)) return fail_end();
+      // The truncated step up to the event must meet tol as well: the full
+      // step's estimate can miss what happens in its first part (e.g. a
+      // trial step running far past sigma = 0, where the flow is clamped).
+      if (which >= 0 && !(error_norm(z, z_event, err_event) <= 1.0)) {
+        ++stats.rejected;
+        h *= std::max(theta, 1e-3);
+        if (!(h > 1e-15 * P)) return End::failed;
+        continue;  // k[0] is still rate(z)
+      }
       if (which < 0) {
         ++stats.substeps;
         p = last ? P : p + h;
@@ -410,7 +419,8 @@ class Segment {
   // Illinois search on the step fraction (each trial a full RK step, so the
   // event point has the accuracy of the step).
   bool locate_events(const Vector3 &z0, Vector3 (&k)[Tableau::stages], double h, const Vector3 &z1,
-                     int &which, double &theta_out, Vector3 &z_out) {
+                     const Vector3 &err1, int &which, double &theta_out, Vector3 &z_out,
+                     Vector3 &err_out) {
     int ev[ev_count];
     const int n = active_events(ev);
     which = -1;
@@ -424,7 +434,7 @@ class Segment {
       const bool crossed = g1 < 0.0 || (g1 == 0.0 && g0 > 0.0 && (ev[i] == ev_apex || ev[i] == ev_stop));
       if (!crossed || g0 < 0.0) continue;
       double lo = 0.0, glo = g0, hi = 1.0, ghi = g1;
-      Vector3 zhi = z1;
+      Vector3 zhi = z1, ehi = err1;
       int side = 0;
       const bool flow_event = ev[i] == ev_leave_line;
       for (int it = 0; it < 100; ++it) {
@@ -437,11 +447,11 @@ class Segment {
         const double gt = event_value(ev[i], zt);
         // Converged (|g| at rounding level, either side): the event is at th.
         if (!flow_event && std::fabs(gt) <= 1e-15 * (m_.stress_scale + std::fabs(z0(0)) + std::fabs(z0(1)))) {
-          hi = th; ghi = gt; zhi = zt;
+          hi = th; ghi = gt; zhi = zt; ehi = et;
           break;
         }
         if (gt < 0.0 || (gt == 0.0 && !flow_event)) {
-          hi = th; ghi = gt; zhi = zt;
+          hi = th; ghi = gt; zhi = zt; ehi = et;
           if (side == -1) glo *= 0.5;
           side = -1;
           if (gt == 0.0) break;
@@ -455,6 +465,7 @@ class Segment {
         theta_out = hi;
         which = ev[i];
         z_out = zhi;
+        err_out = ehi;
       }
     }
     k[0] = k0;
