@@ -424,6 +424,15 @@ def initial_guess(paths: Sequence[PathData], base: dict | None = None) -> dict:
     return g
 
 
+def _phi_m_max(p: PathData) -> float:
+    """Largest mobilised friction angle atan(|tau|/sigma) of a path, over
+    rows with sigma above 5% of the path's largest (noise at small sigma)."""
+    m = p.sigma > 0.05 * max(p.sigma.max(), 1e-12)
+    if not m.any():
+        return 0.0
+    return float(np.degrees(np.arctan(np.max(np.abs(p.tau[m]) / p.sigma[m]))))
+
+
 def _param(d: dict):
     d = dict(d)
     if d["phi_c_deg"] >= d["phi_deg"]:
@@ -565,9 +574,28 @@ def calibrate(cnd=(), ctd=(), cnl=(), *, start=None, free=None, hold=None, bound
         x[act] = xa
         return fun(x)
 
-    sol = least_squares(fun_act, x0[act], bounds=(lo[act], hi[act]), x_scale=xs[act], diff_step=1e-4,
-                        method="trf", xtol=1e-10, ftol=1e-10, gtol=1e-10,
-                        max_nfev=max_nfev or 100 * (len(act) + 1), verbose=verbose)
+    # Start points: the given one and, when phi is free, one with phi just
+    # above the largest mobilised friction of the data (every measured state
+    # must lie in the Mohr-Coulomb domain; from below, the start states of
+    # sheared CTD legs are clipped onto a too-low line and the fit can stall
+    # in a local minimum).
+    starts = [x0[act]]
+    if "phi_deg" in free and free.index("phi_deg") in act:
+        ip = act.index(free.index("phi_deg"))
+        phim = max((_phi_m_max(p) for p in fit_paths), default=0.0)
+        alt = x0[act].copy()
+        alt[ip] = float(np.clip(phim + 1.0, lo[act][ip], hi[act][ip]))
+        if abs(alt[ip] - starts[0][ip]) > 0.5:
+            starts.append(alt)
+    sol = None
+    for xa0 in starts:
+        s_ = least_squares(fun_act, xa0, bounds=(lo[act], hi[act]), x_scale=xs[act], diff_step=1e-4,
+                           method="trf", xtol=1e-10, ftol=1e-10, gtol=1e-10,
+                           max_nfev=max_nfev or 100 * (len(act) + 1), verbose=verbose)
+        if sol is None or s_.cost < sol.cost:
+            nfev = s_.nfev + (sol.nfev if sol is not None else 0)
+            sol = s_
+            sol.nfev = nfev
     xfit = x0.copy()
     xfit[act] = sol.x
     jac = np.zeros((len(sol.fun), len(free)))
@@ -657,3 +685,65 @@ def calibrate(cnd=(), ctd=(), cnl=(), *, start=None, free=None, hold=None, bound
                for p, q in zip(paths, fit_paths)],
         success=bool(sol.success), message=str(sol.message), nfev=int(sol.nfev), cost=float(sol.cost),
         correlation=corr)
+
+
+# ---------------------------------------------------------------------- CLI
+
+def main_calibrate(argv=None) -> int:
+    """`infilljoint calibrate DIR_OR_FILES... [--free NAME,...] [--out DIR]`:
+    fits the relation to the CND, CTD and calibration CNL legs (a folder with
+    index.json, or CSV files whose kind is in an index.json beside them or in
+    their name: ctd_*, cnd_*, cnl_*), prints the fitted parameters with their
+    uncertainties beside Table 2 and writes calibration.json."""
+    import argparse
+    import sys
+
+    from .validation import load_dataset, load_files, split
+
+    ap = argparse.ArgumentParser(prog="infilljoint calibrate", description=main_calibrate.__doc__)
+    ap.add_argument("inputs", nargs="+", help="data folder(s) and/or CSV files")
+    ap.add_argument("--free", default=None, help="comma-separated parameters to fit (default: "
+                    + ",".join(DEFAULT_FREE) + ")")
+    ap.add_argument("--hold", default=None, help="comma-separated parameters to hold")
+    ap.add_argument("--free-constants", action="store_true",
+                    help="also fit " + ", ".join(CONSTANTS) + " (held at 3.5, 2.7, 20, 1/3 by default)")
+    ap.add_argument("--phi-law", choices=("constant", "log"), default="constant")
+    ap.add_argument("--cnl-calibration", default=None,
+                    help="for a folder: sigma0 values of the CNL shears to use (default: lowest and highest, "
+                         "the others are left for `infilljoint validate`); 'all' uses every CNL leg")
+    ap.add_argument("--tol", type=float, default=1e-6)
+    ap.add_argument("--max-points", type=int, default=60)
+    ap.add_argument("--out", default=".", help="folder for calibration.json (default: current folder)")
+    a = ap.parse_args(argv)
+    try:
+        paths = []
+        files = []
+        for inp in a.inputs:
+            if Path(inp).is_dir():
+                paths += load_dataset(inp)
+            else:
+                files.append(inp)
+        if files:
+            paths += load_files(files)
+        if a.cnl_calibration == "all":
+            cal = {"cnd": [p for p in paths if p.kind == "CND"], "ctd": [p for p in paths if p.kind == "CTD"],
+                   "cnl": [p for p in paths if p.kind == "CNL"]}
+        else:
+            cc = [float(s) for s in a.cnl_calibration.split(",")] if a.cnl_calibration else None
+            cal, _ = split(paths, cc)
+            if files and not any(Path(i).is_dir() for i in a.inputs) and cc is None:
+                cal["cnl"] = [p for p in paths if p.kind == "CNL"]  # explicit files: use all given
+        n = {k: len(v) for k, v in cal.items()}
+        print(f"calibration paths: {n['cnd']} CND, {n['ctd']} CTD, {n['cnl']} CNL")
+        fit = calibrate(cnd=cal["cnd"], ctd=cal["ctd"], cnl=cal["cnl"],
+                        free=a.free.split(",") if a.free else None, hold=a.hold.split(",") if a.hold else None,
+                        fix_constants=not a.free_constants, phi_law=None if a.phi_law == "constant" else "log",
+                        tol=a.tol, max_points=a.max_points)
+    except (ValueError, OSError) as e:
+        print(f"infilljoint calibrate: error: {e}", file=sys.stderr)
+        return 2
+    print(fit.report())
+    out = Path(a.out) / "calibration.json"
+    fit.to_json(out)
+    print(f"\nwritten: {out}")
+    return 0 if fit.success else 1
