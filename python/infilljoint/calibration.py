@@ -54,6 +54,7 @@ DEFAULT_FREE = ("N_gamma0", "N_gamma_dil", "G_gamma0", "G_gammaf", "N_u0", "N_uf
 #: the paper's fixed constants, held unless freed
 CONSTANTS = ("dilatancy_unload_ratio", "normal_unload_ratio", "stiffness_decay_base", "normal_exponent")
 MIN_POINTS = 3
+MONOTONIC_JITTER = 1e-3     # tolerated step back of the control variable, x its span
 LOG_PHI_SIGMA_FLOOR = 0.1   # x sigma_ref, floor of sigma in the log law
 PENALTY = 10.0              # normalised residual given to a path the relation cannot replay
 
@@ -164,12 +165,21 @@ def load_path(src, kind: str, name: str | None = None, stiffness: float | None =
         raise ValueError(f"{name}: the control variable {cname} of a {kind} path does not move "
                          f"(first = last = {c[0]:g})")
     sgn = math.copysign(1.0, c[-1] - c[0])
-    back = np.flatnonzero(sgn * dc < -1e-9 * span)
+    # measured control variables may jitter; a step back of less than
+    # MONOTONIC_JITTER x span below the running extreme is smoothed out (the
+    # control is replaced by its running max/min), anything larger is an error
+    env = sgn * np.maximum.accumulate(sgn * c)
+    back = np.flatnonzero(env - c > MONOTONIC_JITTER * span) if sgn > 0 else np.flatnonzero(c - env > MONOTONIC_JITTER * span)
     if back.size:
-        i = back[0]
+        i = max(int(back[0]) - 1, 0)
         raise ValueError(f"{name}: control variable {cname} of a {kind} path is not monotonic: "
                          f"{c[i]:g} -> {c[i + 1]:g} at data rows {i + 1}-{i + 2} (one leg per file: "
                          f"split loading and unloading)")
+    if np.any(sgn * dc < 0):
+        if kind == "CTD":
+            p.u = env
+        else:
+            p.gamma = env
     if kind == "CNS" and not (p.stiffness >= 0.0 and math.isfinite(p.stiffness)):
         raise ValueError(f"{name}: CNS needs a normal stiffness K >= 0, got {p.stiffness}")
     return p

@@ -45,6 +45,7 @@ PAPER_DEM = {
     "G_gamma0": 3.8,
 }
 GOAL_RMS = 0.10
+CHECK_PREFIXES = ("ratecheck",)
 
 
 # ------------------------------------------------------------------ dataset
@@ -85,11 +86,13 @@ def _num(info: dict, *keys, default=None):
     return default
 
 
-def load_dataset(data_dir) -> list:
+def load_dataset(data_dir, include_checks: bool = False) -> list:
     """The legs of a data folder as PathData, kinds from index.json (keys
-    file/path/name, kind, sigma0, K/stiffness, history) or, without an index,
-    from the file names (ctd_*, cnd_*, cnl_*, cns_*). Raises ValueError
-    naming the file for a bad leg."""
+    file/path/name, kind, sigma_target_MPa/sigma0/sigma0_MPa, K/K_MPa_per_mm,
+    history/before) or, without an index, from the file names (ctd_*, cnd_*,
+    cnl_*, cns_*). Files named ratecheck* (rate-convergence repeats) are
+    skipped unless include_checks. Raises ValueError naming the file for a
+    bad leg."""
     data_dir = Path(data_dir)
     if data_dir.is_file():
         return load_files([data_dir])
@@ -103,6 +106,8 @@ def load_dataset(data_dir) -> list:
             f = data_dir / name
             if f.suffix.lower() != ".csv" or not f.exists():
                 continue
+            if not include_checks and Path(name).name.startswith(CHECK_PREFIXES):
+                continue  # convergence checks (the same path at another rate), not paths of the paper
             kind = str(e.get("kind") or e.get("type") or _kind_from_name(name) or "").upper()
             if kind not in ("CTD", "CND", "CNL", "CNS"):
                 continue
@@ -138,7 +143,7 @@ def load_files(files) -> list:
 
 
 def _sigma0(p: PathData) -> float:
-    v = _num(p.info, "sigma0", "sigma0_MPa")
+    v = _num(p.info, "sigma_target_MPa", "sigma0", "sigma0_MPa")
     return float(v) if v is not None else float(p.sigma[0])
 
 
