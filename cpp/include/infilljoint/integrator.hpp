@@ -84,10 +84,20 @@ class Segment {
     long budget = opt_.max_substeps;
     while (p < P) {
       if (--budget < 0) return End::failed;
-      const bool last = h >= P - p;
-      if (last) h = P - p;
       if (!have_k0 && !rate(z, k[0])) return fail_end();
       have_k0 = true;
+      if (!normal_only_) {
+        // The moduli depend on x = tau/sigma: the flow is stiff like
+        // |dz/dp|/sigma at small sigma, where an explicit step much longer
+        // than that leaves the asymptotic regime of the embedded estimate
+        // (it accepted steps 10x over tol). Let sigma change by at most
+        // about itself per step (free for sigma >> the increment).
+        const double rate_mag = std::fabs(k[0](0)) + std::fabs(k[0](1));
+        const double room = std::max(z(1), 0.0) + 1e-3 * opt_.tol * m_.stress_scale;
+        if (rate_mag * h > room) h = room / rate_mag;
+      }
+      const bool last = h >= P - p;
+      if (last) h = P - p;
       Vector3 z1, err;
       if (!step(z, k, h, z1, err)) return fail_end();
       const double e = error_norm(z, z1, err);
@@ -170,8 +180,13 @@ class Segment {
     f.du = du;
     const double n = std::hypot(dg, du);
     if (n == 0.0) return f;
-    const double wpg = 0.5 * (dg + dg * dg / n), wmg = 0.5 * (dg - dg * dg / n);
-    const double wpu = 0.5 * (du + du * du / n), wmu = 0.5 * (du - du * du / n);
+    // (d +- |d| (|d|/n))/2 rather than (d +- d^2/n)/2: exactly 0 on the
+    // calibration directions (n = |d| exactly), so that e.g. the line flow
+    // under pure forward shear is exactly tangent, not rounding noise.
+    const double ag = std::fabs(dg), au = std::fabs(du);
+    const double qg = ag * (ag / n), qu = au * (au / n);
+    const double wpg = 0.5 * (dg + qg), wmg = 0.5 * (dg - qg);
+    const double wpu = 0.5 * (du + qu), wmu = 0.5 * (du - qu);
     f.dtau = P.plus(0, 0) * wpg + P.minus(0, 0) * wmg + P.plus(0, 1) * wpu + P.minus(0, 1) * wmu;
     const double ds_gamma = P.plus(1, 0) * wpg + P.minus(1, 0) * wmg;
     const double ds_u_reduced = P.plus(1, 1) * wpu + P.minus(1, 1) * wmu;
@@ -344,7 +359,9 @@ class Segment {
     const Flow raw = flow_for(Mode::dilatant, P, l.factor, dg, fl.du);
     const double h_line = raw.dtau - m_.t * raw.dsigma;
     const double h_in = h_of(Mode::dilatant, l, m_.t);
-    return h_line > 0.0 || h_in >= 0.0;
+    // A tangent line flow (h_line = 0: forward shear, N_gamma^+ = G_gamma^+
+    // = 0 on the line) keeps the state on the line: perfectly plastic.
+    return h_line >= 0.0 || h_in >= 0.0;
   }
   Mode mode_at_tc(const Local &l) {
     const double hd = h_of(Mode::dilatant, l, m_.tc);
