@@ -189,3 +189,14 @@ def test_cli_calibrate_on_folder(tmp_path, capsys):
     assert json.loads((tmp_path / "calibration.json").read_text())["free"] == ["N_gamma0", "G_gamma0", "phi_deg"]
     rc = main_calibrate([str(tmp_path / "nowhere.csv")])
     assert rc == 2
+
+
+@pytest.mark.slow
+def test_log_phi_law_recovered_and_improves_validation(tmp_path):
+    """Data made with phi falling 4 deg per decade of sigma: the log law finds
+    dphi back and predicts the validation legs better than constant phi."""
+    d = V.synthetic_dataset(tmp_path / "data", noise=0.005, points=50, dphi_deg=4.0)
+    s = V.run_validation(d, tmp_path / "out", phi_law="both", figures=False, max_points=50)
+    assert s["fit_log"]["phi_law"]["dphi_deg"] == pytest.approx(4.0, abs=0.3)
+    assert s["validation_log_worst"] < s["validation_worst"]
+    assert s["validation_log_worst"] < 0.03
