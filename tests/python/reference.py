@@ -109,8 +109,13 @@ def _rate(c, zone, tau, sigma, K):
     if K is None:
         du = 0.0
     else:
+        # the sigma row of eq. 13 for d = (1, du), in scalars (brentq calls it often)
+        a0, a1 = Pp[1, 0] + Pm[1, 0], Pp[1, 1] + Pm[1, 1]
+        b0, b1 = Pp[1, 0] - Pm[1, 0], Pp[1, 1] - Pm[1, 1]
+
         def cond(du):
-            return eq13(Pp, Pm, 1.0, du)[1] + K * du
+            n = math.sqrt(1.0 + du * du)
+            return 0.5 * (a0 + a1 * du) + 0.5 * (b0 + b1 * du * du) / n + K * du
         a, b = -1.0, 1.0
         while cond(a) * cond(b) > 0:
             a, b = 2 * a, 2 * b
