@@ -244,14 +244,25 @@ def dem_vs_paper(paths: list, fit: CalibrationResult | None = None) -> dict:
                  "relation": fit.parameters.N_gamma0 if fit else float("nan")})
     rows.append({"quantity": "initial CND slope G_gamma0 = dtau/dgamma (MPa/mm)", "paper": PAPER_DEM["G_gamma0"],
                  "data": med("G_gamma0"), "relation": fit.parameters.G_gamma0 if fit else float("nan")})
+    def peak(tau):
+        tau = np.asarray(tau, float)
+        w = max(1, len(tau) // 20)
+        sm = np.convolve(tau, np.ones(w) / w, mode="valid")  # running mean over 5% of the rows
+        return float(np.max(sm) / sm[-1]) if sm[-1] > 0 else float("nan")
+
     peaks = []
     for p in cnl:
-        n = max(2, len(p.tau) // 5)
-        tail = float(np.mean(p.tau[-n:]))
-        peaks.append({"sigma0": _sigma0(p), "tau_max_over_tau_end": float(np.max(p.tau) / tail) if tail > 0 else float("nan")})
+        e = {"sigma0": _sigma0(p), "tau_max_over_tau_end": peak(p.tau)}
+        if fit is not None:
+            try:
+                e["relation"] = peak(replay(fit.parameters, p.subsample(200), phi_law=fit.phi_law)["tau"])
+            except (ValueError, RuntimeError):
+                e["relation"] = float("nan")
+        peaks.append(e)
     worst_peak = max((q["tau_max_over_tau_end"] for q in peaks), default=float("nan"))
-    rows.append({"quantity": "CNL peak: max tau / mean tau over the last 20% (1 = no peak)", "paper": 1.0,
-                 "data": worst_peak, "relation": 1.0})
+    rel_peak = max((q.get("relation", float("nan")) for q in peaks), default=float("nan"))
+    rows.append({"quantity": "CNL peak: max tau / tau at the end, running mean over 5% of rows (1 = no peak)",
+                 "paper": 1.0, "data": worst_peak, "relation": rel_peak})
     return {"rows": rows, "cnd": feats, "cnl_peaks": peaks, "cnl_phi_m_max_deg": phim,
             "virgin_ctd": v.name if v is not None else None}
 
