@@ -11,4 +11,5 @@
 #include "runge_kutta.hpp"
 #include "integrator.hpp"
 #include "drivers.hpp"
+#include "explicit.hpp"
 #include "batch.hpp"

@@ -1,0 +1,209 @@
+// Throughput of the batch updates on 10^6 contacts (one core unless asked):
+// the explicit fast path with each compile-time option, the single
+// evaluation mode, the AoS entry point of the C ABI, the scalar loop, the
+// memory-bandwidth floor of the same arrays and a Coulomb-slip joint written
+// the same way. Prints a table and one JSON object per figure (for run.py).
+//
+//   bench_batch [n] [reps] [increment_mm] [tol]
+#include <infilljoint/infilljoint.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace ij = infilljoint;
+
+namespace {
+
+struct Contacts {
+  std::vector<double> tau, sigma, u, gamma, opening, dgamma, du;
+  std::vector<int> status;
+  std::vector<double> t0, t1, t2, t3;
+  explicit Contacts(std::size_t n)
+      : tau(n), sigma(n), u(n), gamma(n), opening(n), dgamma(n), du(n), status(n), t0(n), t1(n), t2(n), t3(n) {}
+  ij::BatchArrays arrays() {
+    ij::BatchArrays a;
+    a.tau = tau.data(); a.sigma = sigma.data(); a.u = u.data(); a.gamma = gamma.data();
+    a.opening = opening.data(); a.dgamma = dgamma.data(); a.du = du.data(); a.status = status.data();
+    a.tangent[0] = t0.data(); a.tangent[1] = t1.data(); a.tangent[2] = t2.data(); a.tangent[3] = t3.data();
+    return a;
+  }
+};
+
+// States inside the domain (sigma log-uniform in [0.5, 20] MPa, |tau|/sigma
+// uniform in [0, 0.95 tan phi], both signs), increments of size `mag` (mm,
+// log-uniform in [mag/10, mag]) in random directions, 5 % of them zero.
+void fill(Contacts &c, const ij::Model &m, double mag, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const std::size_t n = c.tau.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const double s = 0.5 * std::pow(40.0, U(rng));
+    const double x = 0.95 * m.t * U(rng);
+    c.sigma[i] = s;
+    c.tau[i] = (U(rng) < 0.5 ? -1.0 : 1.0) * x * s;
+    c.u[i] = 0.1 * U(rng);
+    c.gamma[i] = U(rng);
+    c.opening[i] = 0.0;
+    const double a = 2.0 * ij::pi * U(rng), r = mag * std::pow(10.0, -U(rng));
+    const bool zero = U(rng) < 0.05;
+    c.dgamma[i] = zero ? 0.0 : r * std::cos(a);
+    c.du[i] = zero ? 0.0 : r * std::sin(a);
+  }
+}
+
+double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+struct Result {
+  std::string name;
+  double median_ns, min_ns;
+  double fallback_fraction;
+};
+
+// The kernels are timed round-robin (one repetition of each per round) so
+// that a shared machine's load falls on all of them alike; each figure is
+// the median (and min) over the rounds of the time per contact, the state
+// restored (untimed) before each repetition.
+struct Kernel {
+  std::string name;
+  std::function<double()> run;
+  double scale = 1.0;  // contacts timed / contacts run
+  std::vector<double> t;
+  double fb = 0.0;
+};
+
+void restore(Contacts &work, const Contacts &init) {
+  work.tau = init.tau; work.sigma = init.sigma; work.u = init.u; work.gamma = init.gamma;
+  work.opening = init.opening;
+}
+
+std::vector<Result> time_all(std::vector<Kernel> &ks, Contacts &work, const Contacts &init, int rounds) {
+  const std::size_t n = init.tau.size();
+  for (int r = 0; r < rounds; ++r)
+    for (Kernel &k : ks) {
+      restore(work, init);
+      const double t0 = now();
+      k.fb = k.run();
+      k.t.push_back((now() - t0) / n * 1e9 * k.scale);
+    }
+  std::vector<Result> out;
+  for (Kernel &k : ks) {
+    std::sort(k.t.begin(), k.t.end());
+    out.push_back({k.name, k.t[k.t.size() / 2], k.t.front(), k.fb});
+  }
+  return out;
+}
+
+template <class Opts>
+std::function<double()> soa(const ij::Model &m, Contacts &c, double tol, int threads = 1) {
+  return [&m, &c, tol, threads] {
+    ij::BatchStats st;
+    ij::explicit_batch<Opts>(m, c.tau.size(), c.arrays(), tol, &st, threads);
+    return double(st.fallbacks) / c.tau.size();
+  };
+}
+
+}  // namespace
+
+int main(int argc, char **argv) {
+  const std::size_t n = argc > 1 ? std::strtoul(argv[1], nullptr, 10) : 1000000;
+  const int reps = argc > 2 ? std::atoi(argv[2]) : 11;
+  const double mag = argc > 3 ? std::atof(argv[3]) : 1e-5;
+  const double tol = argc > 4 ? std::atof(argv[4]) : 1e-6;
+  const bool with_scalar = argc > 5 ? std::atoi(argv[5]) != 0 : true;
+  ij::Model m;
+  Contacts init(n), c(n);
+  fill(init, m, mag, 42);
+  c.dgamma = init.dgamma; c.du = init.du;
+  std::vector<Kernel> ks;
+  using ij::BatchOptions;
+  auto add = [&](const std::string &name, std::function<double()> f, double scale = 1.0) {
+    Kernel k;
+    k.name = name; k.run = std::move(f); k.scale = scale;
+    ks.push_back(std::move(k));
+  };
+
+  // bandwidth floor: the same arrays read and written, a plain add
+  add("floor: copy-and-add over the same arrays", [&] {
+    double *__restrict tau = c.tau.data(), *__restrict sigma = c.sigma.data(), *__restrict u = c.u.data(),
+                       *__restrict gamma = c.gamma.data();
+    const double *__restrict dg = c.dgamma.data(), *__restrict du = c.du.data();
+    int *__restrict st = c.status.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      tau[i] += dg[i]; sigma[i] += du[i]; u[i] += du[i]; gamma[i] += dg[i]; st[i] = 0;
+    }
+    return 0.0;
+  });
+  // Coulomb slip: elastic trial, no tension, friction cap (the cheapest joint)
+  add("Coulomb-slip joint, same arrays", [&] {
+    const double kt = m.p.G_gamma0, kn = m.p.N_u0, mu = m.t;
+    double *__restrict tau = c.tau.data(), *__restrict sigma = c.sigma.data(), *__restrict u = c.u.data(),
+                       *__restrict gamma = c.gamma.data();
+    const double *__restrict dg = c.dgamma.data(), *__restrict du = c.du.data();
+    int *__restrict st = c.status.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      const double s = std::max(sigma[i] + kn * du[i], 0.0);
+      const double t = tau[i] + kt * dg[i], lim = mu * s;
+      tau[i] = std::min(std::max(t, -lim), lim);
+      sigma[i] = s; u[i] += du[i]; gamma[i] += dg[i]; st[i] = 0;
+    }
+    return 0.0;
+  });
+  add("explicit, error-controlled (default options)", soa<BatchOptions<>>(m, c, tol));
+  add("explicit, error-controlled, no opening array", soa<BatchOptions<true, true, false, false>>(m, c, tol));
+  add("explicit, error-controlled, no substepping, no opening", soa<BatchOptions<true, false, false, false>>(m, c, tol));
+  add("explicit, error-controlled, with tangent", soa<BatchOptions<true, true, true, true>>(m, c, tol));
+  add("single evaluation (default options)", soa<BatchOptions<false>>(m, c, tol));
+  add("single evaluation, no substepping, no opening", soa<BatchOptions<false, false, false, false>>(m, c, tol));
+  add("single evaluation, with tangent", soa<BatchOptions<false, true, true, true>>(m, c, tol));
+  std::vector<ij::State> st(n), st0(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    st0[i].tau = init.tau[i]; st0[i].sigma = init.sigma[i]; st0[i].u = init.u[i]; st0[i].gamma = init.gamma[i];
+  }
+  // AoS: the restore copy of the states is inside the timing (about 2 ns)
+  add("AoS step_batch (ij_step_batch path, incl. restore copy)", [&] {
+    std::copy(st0.begin(), st0.end(), st.begin());
+    ij::BatchStats bs;
+    ij::explicit_batch(m, n, st.data(), c.dgamma.data(), c.du.data(), tol, c.status.data(), &bs);
+    return double(bs.fallbacks) / n;
+  });
+  const std::size_t ns = std::max<std::size_t>(n / 20, 1);
+  if (with_scalar) {
+    // the scalar loops on a twentieth of the contacts (they are slow)
+    add("scalar step<DormandPrince54> loop (every contact)", [&] {
+      std::copy(st0.begin(), st0.begin() + ns, st.begin());
+      ij::step_batch_scalar(m, ns, st.data(), c.dgamma.data(), c.du.data(), tol, c.status.data());
+      return 1.0;
+    }, double(n) / ns);
+    add("scalar step<HeunEuler21> loop (every contact)", [&] {
+      std::copy(st0.begin(), st0.begin() + ns, st.begin());
+      ij::step_batch_scalar<ij::HeunEuler21>(m, ns, st.data(), c.dgamma.data(), c.du.data(), tol, c.status.data());
+      return 1.0;
+    }, double(n) / ns);
+  }
+#if defined(_OPENMP)
+  add("explicit, error-controlled, 2 threads", soa<BatchOptions<>>(m, c, tol, 2));
+  add("single evaluation, 2 threads", soa<BatchOptions<false>>(m, c, tol, 2));
+#endif
+  const std::vector<Result> res = time_all(ks, c, init, reps);
+
+  std::printf("batch update, n = %zu contacts, increments %.1e..%.1e mm, tol = %.0e, %d rounds\n", n, mag / 10,
+              mag, tol, reps);
+  std::printf("%-58s %10s %10s %9s %9s\n", "kernel", "median ns", "min ns", "M upd/s", "fallback");
+  for (const Result &r : res)
+    std::printf("%-58s %10.2f %10.2f %9.1f %8.4f%%\n", r.name.c_str(), r.median_ns, r.min_ns, 1e3 / r.median_ns,
+                100.0 * r.fallback_fraction);
+  for (const Result &r : res)
+    std::printf("JSON {\"bench\": \"batch\", \"name\": \"%s\", \"median_ns\": %.4f, \"min_ns\": %.4f, "
+                "\"fallback\": %.7f, \"n\": %zu, \"increment\": %g, \"tol\": %g}\n",
+                r.name.c_str(), r.median_ns, r.min_ns, r.fallback_fraction, n, mag, tol);
+  return 0;
+}

@@ -1,0 +1,510 @@
+// The explicit fast path of the batch update: one evaluation of eq. 13 per
+// contact (plus, with error control, the Heun end-point evaluation whose
+// difference to the Euler step is the error estimate), written as plain
+// branch-free loops over structure-of-arrays chunks that the compiler
+// vectorizes. Contacts the explicit step cannot take -- the estimate fails
+// the tolerance, the joint is open, sigma = 0, the state is on the
+// Mohr-Coulomb line, or the step would cross x = tan(phi_c), the line or
+// tau = 0 -- fall back to the full scalar step() (docs/performance.md).
+//
+// No -ffast-math is needed or wanted: the kernel uses its own polynomial
+// exp/log (below) so that it vectorizes without libmvec, and every NaN or
+// infinity fails a comparison and goes to the scalar path, which returns its
+// documented code. Vectorization of std::sqrt needs -fno-math-errno (GCC,
+// clang), and GCC if-converts the kernel loop only as an OpenMP simd loop:
+// compile with -fopenmp, or -fopenmp-simd -DINFILLJOINT_OPENMP_SIMD (no
+// runtime). Without them the loop still works, slower.
+#pragma once
+
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#include "integrator.hpp"
+
+#if defined(__GNUC__) || defined(__clang__)
+#define INFILLJOINT_INLINE inline __attribute__((always_inline))
+#define INFILLJOINT_LAMBDA_INLINE __attribute__((always_inline))
+#else
+#define INFILLJOINT_INLINE inline
+#define INFILLJOINT_LAMBDA_INLINE
+#endif
+
+namespace infilljoint {
+
+// Compile-time options of the batch kernels. A host that needs no
+// substepping, no tangent or no opening bookkeeping pays nothing for them:
+// the code is not generated.
+//   ErrorEstimate: Heun-Euler, the estimate decides (true), or a single
+//                  evaluation of eq. 13 without estimate (false; the domain
+//                  and switch checks still apply).
+//   Substepping:   contacts the explicit step cannot take go to the full
+//                  scalar step (true), or are left unchanged with status
+//                  too_many_substeps (false: a substep budget of one).
+//   Tangent:       write d(dtau, dsigma)/d(dgamma, du) per contact.
+//   Opening:       keep the opening of open joints between calls (reads
+//                  and writes the opening array; false: no opening array).
+template <bool ErrorEstimate = true, bool Substepping = true, bool Tangent = false, bool Opening = true>
+struct BatchOptions {
+  static constexpr bool error_estimate = ErrorEstimate;
+  static constexpr bool substepping = Substepping;
+  static constexpr bool tangent = Tangent;
+  static constexpr bool opening = Opening;
+};
+using DefaultBatch = BatchOptions<>;
+using SingleEvaluationBatch = BatchOptions<false>;
+
+// Structure-of-arrays view of n contacts. tau, sigma, u, gamma are updated
+// in place; opening is used iff Options::opening (may be null: not kept);
+// status (may be null) receives each contact's code; tangent[0..3] (used iff
+// Options::tangent) receive dtau/ddgamma, dtau/ddu, dsigma/ddgamma, dsigma/ddu.
+struct BatchArrays {
+  double *tau = nullptr, *sigma = nullptr, *u = nullptr, *gamma = nullptr;
+  double *opening = nullptr;
+  const double *dgamma = nullptr, *du = nullptr;
+  int *status = nullptr;
+  double *tangent[4] = {nullptr, nullptr, nullptr, nullptr};
+};
+
+// What a batch call did (counts over all contacts).
+struct BatchStats {
+  std::size_t explicit_steps = 0;  // taken by the fast path
+  std::size_t fallbacks = 0;       // handed to the scalar step (or refused without substepping)
+  std::size_t skipped = 0;         // zero increments
+  void operator+=(const BatchStats &o) {
+    explicit_steps += o.explicit_steps; fallbacks += o.fallbacks; skipped += o.skipped;
+  }
+};
+
+namespace vmath {
+
+INFILLJOINT_INLINE double from_bits(std::uint64_t b) noexcept { double d; std::memcpy(&d, &b, sizeof d); return d; }
+INFILLJOINT_INLINE std::uint64_t to_bits(double d) noexcept { std::uint64_t b; std::memcpy(&b, &d, sizeof b); return b; }
+
+// exp(x) for x in [-708, 709] (clamped outside), about 1 ulp: x = k ln2 + r,
+// |r| <= ln2/2, Taylor polynomial of degree 13 in r, 2^k from the bits.
+// Branch-free so that loops calling it vectorize.
+INFILLJOINT_INLINE double exp(double x) noexcept {
+  x = x < -708.0 ? -708.0 : x;
+  x = x > 709.0 ? 709.0 : x;
+  constexpr double shifter = 6755399441055744.0;  // 1.5 * 2^52: adding it rounds to an integer
+  constexpr double log2e = 1.4426950408889634074;
+  constexpr double ln2_hi = 6.93147180369123816490e-01, ln2_lo = 1.90821492927058770002e-10;
+  double kd = x * log2e + shifter;
+  const std::uint64_t kb = to_bits(kd);
+  kd -= shifter;
+  const double r = (x - kd * ln2_hi) - kd * ln2_lo;
+  double p = 1.0 / 6227020800.0;  // 1/13!
+  p = p * r + 1.0 / 479001600.0;
+  p = p * r + 1.0 / 39916800.0;
+  p = p * r + 1.0 / 3628800.0;
+  p = p * r + 1.0 / 362880.0;
+  p = p * r + 1.0 / 40320.0;
+  p = p * r + 1.0 / 5040.0;
+  p = p * r + 1.0 / 720.0;
+  p = p * r + 1.0 / 120.0;
+  p = p * r + 1.0 / 24.0;
+  p = p * r + 1.0 / 6.0;
+  p = p * r + 0.5;
+  p = p * r + 1.0;
+  p = p * r + 1.0;
+  // the low bits of kb hold k (two's complement); 2^k has biased exponent k + 1023
+  const std::uint64_t scale = (kb - to_bits(shifter) + 1023u) << 52;
+  return p * from_bits(scale);
+}
+
+// log(x) for finite normal x > 0, about 1 ulp: x = 2^e m with m in
+// [sqrt(1/2), sqrt(2)), log m = 2 atanh(s), s = (m-1)/(m+1), |s| < 0.172.
+INFILLJOINT_INLINE double log(double x) noexcept {
+  const std::uint64_t b = to_bits(x);
+  constexpr std::uint64_t sqrt_half_bits = 0x3fe6a09e667f3bcdull, off = std::uint64_t(1024) << 52;
+  // eo = e + 1024 >= 0 with e the exponent of x against the split at sqrt(1/2)
+  const std::uint64_t eo = (b - sqrt_half_bits + off) >> 52;
+  const double m = from_bits(b + off - (eo << 52));
+  constexpr double shifter = 6755399441055744.0;  // 1.5 * 2^52
+  const double e = (from_bits(eo + to_bits(shifter)) - shifter) - 1024.0;
+  const double s = (m - 1.0) / (m + 1.0), s2 = s * s;
+  double p = 1.0 / 21.0;
+  p = p * s2 + 1.0 / 19.0;
+  p = p * s2 + 1.0 / 17.0;
+  p = p * s2 + 1.0 / 15.0;
+  p = p * s2 + 1.0 / 13.0;
+  p = p * s2 + 1.0 / 11.0;
+  p = p * s2 + 1.0 / 9.0;
+  p = p * s2 + 1.0 / 7.0;
+  p = p * s2 + 1.0 / 5.0;
+  p = p * s2 + 1.0 / 3.0;
+  const double log_m = 2.0 * s + 2.0 * s * s2 * p;
+  constexpr double ln2_hi = 6.93147180369123816490e-01, ln2_lo = 1.90821492927058770002e-10;
+  return e * ln2_hi + (e * ln2_lo + log_m);
+}
+
+}  // namespace vmath
+
+namespace detail {
+
+constexpr std::size_t explicit_chunk_size = 256;
+
+// Constants of the kernel, hoisted out of the loops.
+struct ExplicitConstants {
+  static constexpr int binomial_terms = 13;  // (1+y)^n to y^12, |y| <= 1/16
+  double t, tc, inv_t, lb_over_t, inv_f_norm;
+  double N_a, N_b;                  // N(x) = N_a - N_b exp(ln(base) x / t)
+  double n_exp, inv_sigma_ref_n;
+  double G0, dG, Gup, Gum, N0, Ndil, r_dil, r_n;
+  double tol_abs_tau, tol_abs_sigma, tol;  // tol * scale, tol
+  double binom[binomial_terms];            // C(n, k)
+  explicit ExplicitConstants(const Model &m, double tol_in) {
+    const Parameters &p = m.p;
+    t = m.t; tc = m.tc; inv_t = 1.0 / m.t; lb_over_t = m.log_base / m.t; inv_f_norm = m.inv_f_norm;
+    const double b = p.stiffness_decay_base;
+    N_a = (b * p.N_u0 - p.N_uf) / (b - 1.0);
+    N_b = (p.N_u0 - p.N_uf) / (b - 1.0);
+    n_exp = p.normal_exponent; inv_sigma_ref_n = m.inv_sigma_ref_n;
+    G0 = p.G_gamma0; dG = p.G_gamma0 - p.G_gammaf; Gup = p.G_u_max_plus; Gum = p.G_u_max_minus;
+    N0 = p.N_gamma0; Ndil = p.N_gamma_dil; r_dil = p.dilatancy_unload_ratio; r_n = p.normal_unload_ratio;
+    tol = tol_in;
+    tol_abs_tau = tol_in * m.stress_scale;
+    tol_abs_sigma = tol_in * m.stress_scale;
+    binom[0] = 1.0;
+    for (int k = 1; k < binomial_terms; ++k) binom[k] = binom[k - 1] * (n_exp - (k - 1)) / k;
+  }
+};
+
+// exp(z) for |z| <= 1/8 by its Taylor polynomial of degree 10 (error < 3e-18).
+INFILLJOINT_INLINE double exp_small(double z) noexcept {
+  double p = 1.0 / 3628800.0;
+  p = p * z + 1.0 / 362880.0;
+  p = p * z + 1.0 / 40320.0;
+  p = p * z + 1.0 / 5040.0;
+  p = p * z + 1.0 / 720.0;
+  p = p * z + 1.0 / 120.0;
+  p = p * z + 1.0 / 24.0;
+  p = p * z + 1.0 / 6.0;
+  p = p * z + 0.5;
+  p = p * z + 1.0;
+  return p * z + 1.0;
+}
+// (1 + y)^n for |y| <= 1/16 by the binomial series (error < 3e-16).
+INFILLJOINT_INLINE double pow1p_small(const ExplicitConstants &c, double y) noexcept {
+  double p = c.binom[ExplicitConstants::binomial_terms - 1];
+  for (int k = ExplicitConstants::binomial_terms - 2; k >= 0; --k) p = p * y + c.binom[k];
+  return p;
+}
+
+// Eq. 13 in the oriented frame, from E = exp(-x/t), L = exp(ln(base) x/t),
+// K = (sigma/sigma_ref)^n, zone `dil` (x >= tan phi_c) and the weights w+-.
+struct Eval {
+  double dtau, dsigma;
+  double Gp, Gm, Gup, Gum, Ngp, Ngm, Nup, Num;  // moduli (N_u including the sigma factor)
+};
+
+INFILLJOINT_INLINE void eval13(const ExplicitConstants &c, double E, double L, double K, bool dil, double wpg,
+                               double wmg, double wpu, double wmu, Eval &e) noexcept {
+  const double f = (1.0 - E) * c.inv_f_norm;
+  const double Nx = c.N_a - c.N_b * L;
+  e.Gp = c.G0 - c.dG * f;
+  e.Gm = c.G0;
+  e.Gup = c.Gup * f;
+  e.Gum = c.Gum * f;
+  e.Ngp = dil ? c.Ndil : -c.N0;
+  e.Ngm = dil ? c.r_dil * c.Ndil : -c.N0;
+  e.Nup = Nx * K * c.inv_sigma_ref_n;
+  e.Num = c.r_n * e.Nup;
+  e.dtau = e.Gp * wpg + e.Gm * wmg + e.Gup * wpu + e.Gum * wmu;
+  e.dsigma = e.Ngp * wpg + e.Ngm * wmg + e.Nup * wpu + e.Num * wmu;
+}
+
+// The explicit step of one chunk (n <= chunk): writes accepted results in
+// place, need[i] = 1 for the contacts left to the scalar path. Returns how
+// many need it. All stores are unconditional selects and all conditions are
+// evaluated without short-circuit, so that the loop vectorizes.
+//
+// Heun's end-point evaluation reuses the start's transcendentals: with
+// x1 = x0 + dx and sigma1 = sigma0 (1 + y), exp(-x1/t) = exp(-x0/t) exp(-dx/t)
+// and (sigma1)^n = sigma0^n (1+y)^n by short series, valid (and required:
+// otherwise the contact falls back) for |dx/t| ln(base) <= 1/8, |y| <= 1/16.
+template <class Opts>
+inline std::size_t explicit_chunk(const ExplicitConstants &c, std::size_t n, double *__restrict tau,
+                                  double *__restrict sigma, double *__restrict u, double *__restrict gamma,
+                                  const double *__restrict opening, const double *__restrict dgamma,
+                                  const double *__restrict du, int *__restrict status,
+                                  double *__restrict t0, double *__restrict t1, double *__restrict t2,
+                                  double *__restrict t3, unsigned char *__restrict need) noexcept {
+  std::size_t count = 0;
+  if (status) std::fill(status, status + n, 0);
+  static const double no_opening[explicit_chunk_size] = {};
+  if (!opening) opening = no_opening;
+#if defined(_OPENMP) || defined(INFILLJOINT_OPENMP_SIMD)
+#pragma omp simd reduction(+ : count)
+#endif
+  for (std::size_t i = 0; i < n; ++i) {
+    const double ts = tau[i], s = sigma[i], dg = dgamma[i], dn = du[i];
+    const double o_sel = ts != 0.0 ? ts : dg;  // orientation: sign of tau, or of dgamma at tau = 0
+    const double o = o_sel < 0.0 ? -1.0 : 1.0;
+    const double tp = o * ts, g = o * dg;
+    const double n2 = g * g + dn * dn;
+    const bool zero = (dg == 0.0) & (dn == 0.0);
+    const double nrm = std::sqrt(n2);
+    // divisions are unconditional (a conditional one is not if-converted
+    // under -ftrapping-math); at a zero increment g = dn = 0 so the weights vanish
+    const double inv_n = 1.0 / (zero ? 1.0 : nrm);
+    const double g2 = g * g * inv_n, u2 = dn * dn * inv_n;
+    const double wpg = 0.5 * (g + g2), wmg = 0.5 * (g - g2), wpu = 0.5 * (dn + u2), wmu = 0.5 * (dn - u2);
+    const bool s_ok = (s >= DBL_MIN) & (s <= DBL_MAX);
+    const double s_safe = s_ok ? s : 1.0;  // keeps the evaluation finite; such contacts are rejected
+    const double inv_s = 1.0 / s_safe;
+    const double x0r = tp * inv_s;
+    const double x0 = x0r < c.t ? x0r : c.t;
+    const bool dil = x0 >= c.tc;
+    bool ok = s_ok & (tp >= 0.0) & (x0r < c.t) & (nrm <= DBL_MAX);
+    if constexpr (Opts::opening) ok = ok & (opening[i] == 0.0);
+    const double E0 = vmath::exp(-x0 * c.inv_t), L0 = vmath::exp(c.lb_over_t * x0);
+    const double K0 = vmath::exp(c.n_exp * vmath::log(s_safe));
+    Eval e0;
+    eval13(c, E0, L0, K0, dil, wpg, wmg, wpu, wmu, e0);
+    // Euler end point: domain and switches checked without division
+    const double tp1 = tp + e0.dtau, s1 = s + e0.dsigma;
+    ok = ok & (s1 >= DBL_MIN) & (s1 <= DBL_MAX) & (tp1 >= 0.0) & (tp1 < c.t * s1) & ((tp1 >= c.tc * s1) == dil);
+    double tpn = tp1, sn = s1;
+    double J00 = 0, J01 = 0, J10 = 0, J11 = 0;
+    // Jacobian weights: d(w+-)/d(g, dn); w+- = (d +- d^2/|d|)/2
+    double dpg_g = 0, dpg_u = 0, dmg_g = 0, dmg_u = 0, dpu_g = 0, dpu_u = 0, dmu_g = 0, dmu_u = 0;
+    if constexpr (Opts::tangent) {
+      const double in3 = inv_n * inv_n * inv_n;
+      const double a_gg = g * (g * g + 2.0 * dn * dn) * in3, a_gu = -g * g * dn * in3;
+      const double a_uu = dn * (dn * dn + 2.0 * g * g) * in3, a_ug = -dn * dn * g * in3;
+      dpg_g = 0.5 * (1.0 + a_gg); dmg_g = 0.5 * (1.0 - a_gg); dpg_u = 0.5 * a_gu; dmg_u = -0.5 * a_gu;
+      dpu_u = 0.5 * (1.0 + a_uu); dmu_u = 0.5 * (1.0 - a_uu); dpu_g = 0.5 * a_ug; dmu_g = -0.5 * a_ug;
+    }
+    auto jac = [&](const Eval &e, double wgt) INFILLJOINT_LAMBDA_INLINE {
+      J00 += wgt * (e.Gp * dpg_g + e.Gm * dmg_g + e.Gup * dpu_g + e.Gum * dmu_g);
+      J01 += wgt * (e.Gp * dpg_u + e.Gm * dmg_u + e.Gup * dpu_u + e.Gum * dmu_u);
+      J10 += wgt * (e.Ngp * dpg_g + e.Ngm * dmg_g + e.Nup * dpu_g + e.Num * dmu_g);
+      J11 += wgt * (e.Ngp * dpg_u + e.Ngm * dmg_u + e.Nup * dpu_u + e.Num * dmu_u);
+    };
+    if constexpr (Opts::error_estimate) {
+      const double y = e0.dsigma * inv_s;  // sigma1 = sigma0 (1 + y)
+      const double s1_safe = (s1 >= DBL_MIN) & (s1 <= DBL_MAX) ? s1 : 1.0;
+      const double dx = tp1 / s1_safe - x0;
+      const double z = dx * c.inv_t, zl = c.lb_over_t * dx;
+      ok = ok & (std::fabs(y) <= 0.0625) & (std::fabs(z) <= 0.125) & (std::fabs(zl) <= 0.125);
+      const double zc = std::fabs(z) <= 0.125 ? z : 0.0, zlc = std::fabs(zl) <= 0.125 ? zl : 0.0;
+      const double yc = std::fabs(y) <= 0.0625 ? y : 0.0;
+      const double E1 = E0 * exp_small(-zc), L1 = L0 * exp_small(zlc), K1 = K0 * pow1p_small(c, yc);
+      Eval e1;
+      eval13(c, E1, L1, K1, dil, wpg, wmg, wpu, wmu, e1);
+      tpn = tp + 0.5 * (e0.dtau + e1.dtau);
+      sn = s + 0.5 * (e0.dsigma + e1.dsigma);
+      // error of the embedded Euler solution, the integrator's mixed norm
+      const double err_t = std::fabs(0.5 * (e1.dtau - e0.dtau));
+      const double err_s = std::fabs(0.5 * (e1.dsigma - e0.dsigma));
+      const double atpn = std::fabs(tpn), asn = std::fabs(sn);
+      const double sc_t = c.tol_abs_tau + c.tol * (tp > atpn ? tp : atpn);
+      const double sc_s = c.tol_abs_sigma + c.tol * (s > asn ? s : asn);
+      ok = ok & (err_t <= sc_t) & (err_s <= sc_s) & (sn >= DBL_MIN) & (sn <= DBL_MAX) & (tpn >= 0.0) &
+           (tpn < c.t * sn) & ((tpn >= c.tc * sn) == dil);
+      if constexpr (Opts::tangent) { jac(e0, 0.5); jac(e1, 0.5); }
+    } else {
+      if constexpr (Opts::tangent) jac(e0, 1.0);
+    }
+    const double un = u[i] + dn, gn = gamma[i] + dg;
+    ok = ok & (std::fabs(un) <= DBL_MAX) & (std::fabs(gn) <= DBL_MAX) & (std::fabs(tpn) <= DBL_MAX);
+    const bool done = ok | zero;
+    tau[i] = ok ? o * tpn : ts;
+    sigma[i] = ok ? sn : s;
+    u[i] = ok ? un : u[i];
+    gamma[i] = ok ? gn : gamma[i];
+    if constexpr (Opts::tangent) {
+      // physical frame: dtau = o dtau', dg' = o dg
+      t0[i] = J00; t1[i] = o * J01; t2[i] = o * J10; t3[i] = J11;
+    }
+    need[i] = done ? 0 : 1;
+    count += done ? 0 : 1;
+  }
+  return count;
+}
+
+// Tangent of eq. 13 at a state for direction (dgamma, du) with the moduli
+// frozen there (for the contacts that took the scalar path); the mean of
+// P+ and P- for a zero increment.
+inline void tangent_at(const Model &m, double tau, double sigma, double dgamma, double du, double J[4]) noexcept {
+  const ModuliPair P = moduli(m, tau, sigma);
+  const double n2 = dgamma * dgamma + du * du;
+  if (!(n2 > 0.0)) {
+    for (int k = 0; k < 4; ++k) J[k] = 0.5 * (P.plus(k / 2, k % 2) + P.minus(k / 2, k % 2));
+    return;
+  }
+  const double n = std::sqrt(n2), in3 = 1.0 / (n2 * n);
+  // d(d_j^2/|d|)/d d_k
+  const double A[2][2] = {{dgamma * (dgamma * dgamma + 2.0 * du * du) * in3, -dgamma * dgamma * du * in3},
+                          {-du * du * dgamma * in3, du * (du * du + 2.0 * dgamma * dgamma) * in3}};
+  for (int r = 0; r < 2; ++r)
+    for (int k = 0; k < 2; ++k) {
+      double v = 0.5 * (P.plus(r, k) + P.minus(r, k));
+      for (int j = 0; j < 2; ++j) v += 0.5 * (P.plus(r, j) - P.minus(r, j)) * A[j][k];
+      J[2 * r + k] = v;
+    }
+}
+
+// The scalar path of one contact the explicit step left (s updated on success).
+template <class Opts, class Fallback>
+inline Status fallback_one(const Model &m, State &s, double dgamma, double du, double tol) {
+  if constexpr (Opts::substepping) {
+    return step<Fallback>(m, s, dgamma, du, tol);
+  } else {
+    // No substepping compiled in: the inputs are still checked so that a bad
+    // contact gets its documented code; a good one is refused (budget of one).
+    if (!std::isfinite(dgamma) || !std::isfinite(du)) return Status::non_finite_input;
+    State chk = s;
+    const Status cs = check_state(m, chk);
+    return cs != Status::ok ? cs : Status::too_many_substeps;
+  }
+}
+
+// First failure by contact index, merged across threads.
+struct FirstFailure {
+  std::size_t index = static_cast<std::size_t>(-1);
+  Status code = Status::ok;
+  void offer(std::size_t i, Status st) {
+    if (st != Status::ok && i < index) { index = i; code = st; }
+  }
+};
+
+}  // namespace detail
+
+// Error-controlled explicit batch update over structure of arrays (see the
+// top of this file). `threads` > 1 splits the contacts over OpenMP threads
+// when compiled with OpenMP (ignored otherwise). Returns the first failure
+// (ok if none); failing contacts keep their state.
+template <class Opts = DefaultBatch, class Fallback = DormandPrince54>
+Status explicit_batch(const Model &m, std::size_t n, const BatchArrays &a, double tol,
+                      BatchStats *stats = nullptr, int threads = 1) {
+  if (!(tol > 0.0 && tol < 1.0)) return std::isfinite(tol) ? Status::invalid_tolerance : Status::non_finite_input;
+  if (n == 0) return Status::ok;
+  constexpr std::size_t C = detail::explicit_chunk_size;
+  const detail::ExplicitConstants c(m, tol);
+  const std::ptrdiff_t chunks = static_cast<std::ptrdiff_t>((n + C - 1) / C);
+  detail::FirstFailure first;
+  std::size_t n_fallback = 0, n_skipped = 0;
+  const bool count_skipped = stats != nullptr;
+  static_cast<void>(threads);
+#if defined(_OPENMP)
+#pragma omp parallel for schedule(static) num_threads(threads > 0 ? threads : 1) if (threads > 1) \
+    reduction(+ : n_fallback, n_skipped)
+#endif
+  for (std::ptrdiff_t ch = 0; ch < chunks; ++ch) {
+    const std::size_t i0 = static_cast<std::size_t>(ch) * C;
+    const std::size_t len = std::min(C, n - i0);
+    unsigned char need[C];
+    double *t[4] = {nullptr, nullptr, nullptr, nullptr};
+    if constexpr (Opts::tangent)
+      for (int k = 0; k < 4; ++k) t[k] = a.tangent[k] + i0;
+    const double *op = nullptr;
+    if constexpr (Opts::opening) op = a.opening ? a.opening + i0 : nullptr;
+    const std::size_t rejected = detail::explicit_chunk<Opts>(
+        c, len, a.tau + i0, a.sigma + i0, a.u + i0, a.gamma + i0, op, a.dgamma + i0, a.du + i0,
+        a.status ? a.status + i0 : nullptr, t[0], t[1], t[2], t[3], need);
+    n_fallback += rejected;
+    if (count_skipped)
+      for (std::size_t j = 0; j < len; ++j) n_skipped += (a.dgamma[i0 + j] == 0.0 && a.du[i0 + j] == 0.0) ? 1 : 0;
+    if (rejected == 0) continue;
+    for (std::size_t j = 0; j < len; ++j) {
+      if (!need[j]) continue;
+      const std::size_t i = i0 + j;
+      State s;
+      s.tau = a.tau[i]; s.sigma = a.sigma[i]; s.u = a.u[i]; s.gamma = a.gamma[i];
+      if constexpr (Opts::opening) s.opening = a.opening ? a.opening[i] : 0.0;
+      const Status st = detail::fallback_one<Opts, Fallback>(m, s, a.dgamma[i], a.du[i], tol);
+      if (st == Status::ok) {
+        a.tau[i] = s.tau; a.sigma[i] = s.sigma; a.u[i] = s.u; a.gamma[i] = s.gamma;
+        if constexpr (Opts::opening)
+          if (a.opening) a.opening[i] = s.opening;
+      }
+      if constexpr (Opts::tangent) {
+        double J[4];
+        detail::tangent_at(m, a.tau[i], a.sigma[i], a.dgamma[i], a.du[i], J);
+        for (int k = 0; k < 4; ++k) a.tangent[k][i] = J[k];
+      }
+      if (a.status) a.status[i] = static_cast<int>(st);
+      if (st != Status::ok) {
+#if defined(_OPENMP)
+#pragma omp critical(infilljoint_first_failure)
+#endif
+        first.offer(i, st);
+      }
+    }
+  }
+  if (stats) {
+    stats->fallbacks += n_fallback;
+    stats->skipped += n_skipped;
+    stats->explicit_steps += n - n_fallback - n_skipped;
+  }
+  return first.code;
+}
+
+// The same over an array of State (the C ABI layout): each chunk is copied to
+// SoA buffers on the stack, stepped explicitly and copied back (flags = 0:
+// an accepted explicit step ends strictly inside the domain and closed);
+// the other contacts take the scalar step in place (which sets the flags).
+// The opening is always honoured (it is part of State); no tangent.
+template <class Opts = DefaultBatch, class Fallback = DormandPrince54>
+Status explicit_batch(const Model &m, std::size_t n, State *states, const double *dgamma, const double *du,
+                      double tol, int *status, BatchStats *stats = nullptr, int threads = 1) {
+  if (!(tol > 0.0 && tol < 1.0)) return std::isfinite(tol) ? Status::invalid_tolerance : Status::non_finite_input;
+  if (n == 0) return Status::ok;
+  using O = BatchOptions<Opts::error_estimate, Opts::substepping, false, true>;
+  constexpr std::size_t C = detail::explicit_chunk_size;
+  const detail::ExplicitConstants c(m, tol);
+  const std::ptrdiff_t chunks = static_cast<std::ptrdiff_t>((n + C - 1) / C);
+  detail::FirstFailure first;
+  std::size_t n_fallback = 0, n_skipped = 0;
+  static_cast<void>(threads);
+#if defined(_OPENMP)
+#pragma omp parallel for schedule(static) num_threads(threads > 0 ? threads : 1) if (threads > 1) \
+    reduction(+ : n_fallback, n_skipped)
+#endif
+  for (std::ptrdiff_t ch = 0; ch < chunks; ++ch) {
+    const std::size_t i0 = static_cast<std::size_t>(ch) * C;
+    const std::size_t len = std::min(C, n - i0);
+    double tau[C], sigma[C], u[C], gamma[C], opening[C];
+    unsigned char need[C];
+    State *s = states + i0;
+    for (std::size_t j = 0; j < len; ++j) {
+      tau[j] = s[j].tau; sigma[j] = s[j].sigma; u[j] = s[j].u; gamma[j] = s[j].gamma; opening[j] = s[j].opening;
+    }
+    const std::size_t rejected = detail::explicit_chunk<O>(c, len, tau, sigma, u, gamma, opening, dgamma + i0,
+                                                           du + i0, status ? status + i0 : nullptr, nullptr,
+                                                           nullptr, nullptr, nullptr, need);
+    n_fallback += rejected;
+    for (std::size_t j = 0; j < len; ++j) {
+      const std::size_t i = i0 + j;
+      if (need[j]) {
+        const Status st = detail::fallback_one<O, Fallback>(m, s[j], dgamma[i], du[i], tol);
+        if (status) status[i] = static_cast<int>(st);
+        if (st != Status::ok) {
+#if defined(_OPENMP)
+#pragma omp critical(infilljoint_first_failure)
+#endif
+          first.offer(i, st);
+        }
+      } else if (dgamma[i] == 0.0 && du[i] == 0.0) {
+        ++n_skipped;
+      } else {
+        s[j].tau = tau[j]; s[j].sigma = sigma[j]; s[j].u = u[j]; s[j].gamma = gamma[j];
+        s[j].flags = 0;
+      }
+    }
+  }
+  if (stats) {
+    stats->fallbacks += n_fallback;
+    stats->skipped += n_skipped;
+    stats->explicit_steps += n - n_fallback - n_skipped;
+  }
+  return first.code;
+}
+
+}  // namespace infilljoint
