@@ -1,0 +1,269 @@
+/* Plain C99 check of the C ABI (links only infilljoint_c): every entry
+ * point, its error codes, and that failures leave the state untouched. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "infilljoint.h"
+
+static int failures = 0;
+static int checks = 0;
+
+#define CHECK(cond)                                                            \
+  do {                                                                         \
+    ++checks;                                                                  \
+    if (!(cond)) {                                                             \
+      ++failures;                                                              \
+      fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond); \
+    }                                                                          \
+  } while (0)
+
+#define CHECK_CODE(expr, code)                                                               \
+  do {                                                                                       \
+    int rc_ = (expr);                                                                        \
+    ++checks;                                                                                \
+    if (rc_ != (code)) {                                                                     \
+      ++failures;                                                                            \
+      fprintf(stderr, "%s:%d: %s returned %d, expected %d\n", __FILE__, __LINE__, #expr, rc_, \
+              (code));                                                                       \
+    }                                                                                        \
+  } while (0)
+
+static int rel_close(double a, double b, double rel) {
+  return fabs(a - b) <= rel * fabs(b);
+}
+
+static double closed_form(double u, double N) { return pow(2.0 * N * u / 3.0, 1.5); }
+
+static void test_parameters(void) {
+  ij_model *m = ij_model_create();
+  double v = 0.0;
+  size_t i, n = ij_parameter_count();
+  CHECK(m != NULL);
+  CHECK(n == 15);
+  CHECK(ij_parameter_name(n) == NULL);
+  for (i = 0; i < n; ++i) {
+    const char *name = ij_parameter_name(i);
+    CHECK(name != NULL);
+    CHECK_CODE(ij_model_get(m, name, &v), IJ_OK);
+    CHECK(isfinite(v));
+  }
+  /* Table 2 defaults */
+  CHECK_CODE(ij_model_get(m, "N_u0", &v), IJ_OK); CHECK(v == 20.0);
+  CHECK_CODE(ij_model_get(m, "phi_deg", &v), IJ_OK); CHECK(v == 29.0);
+  CHECK_CODE(ij_model_get(m, "phi_c_deg", &v), IJ_OK); CHECK(v == 12.0);
+  CHECK_CODE(ij_model_get(m, "G_u_max_minus", &v), IJ_OK); CHECK(v == 17.5);
+  CHECK_CODE(ij_model_get(m, "normal_unload_ratio", &v), IJ_OK); CHECK(v == 2.7);
+  /* set / get */
+  CHECK_CODE(ij_model_set(m, "N_u0", 25.0), IJ_OK);
+  CHECK_CODE(ij_model_get(m, "N_u0", &v), IJ_OK); CHECK(v == 25.0);
+  /* invalid values keep the previous value */
+  CHECK_CODE(ij_model_set(m, "N_u0", -1.0), IJ_E_PARAMETER);
+  CHECK_CODE(ij_model_set(m, "N_u0", 0.0), IJ_E_PARAMETER);
+  CHECK_CODE(ij_model_set(m, "N_u0", NAN), IJ_E_PARAMETER);
+  CHECK_CODE(ij_model_set(m, "N_u0", INFINITY), IJ_E_PARAMETER);
+  CHECK_CODE(ij_model_get(m, "N_u0", &v), IJ_OK); CHECK(v == 25.0);
+  CHECK_CODE(ij_model_set(m, "phi_c_deg", 29.0), IJ_E_PARAMETER); /* phi_c >= phi */
+  CHECK_CODE(ij_model_set(m, "phi_deg", 11.0), IJ_E_PARAMETER);   /* phi below phi_c */
+  CHECK_CODE(ij_model_set(m, "phi_deg", 90.0), IJ_E_PARAMETER);
+  CHECK_CODE(ij_model_get(m, "phi_deg", &v), IJ_OK); CHECK(v == 29.0);
+  CHECK_CODE(ij_model_get(m, "phi_c_deg", &v), IJ_OK); CHECK(v == 12.0);
+  /* unknown names, NULLs */
+  CHECK_CODE(ij_model_set(m, "N_u_0", 1.0), IJ_E_UNKNOWN_PARAMETER);
+  CHECK_CODE(ij_model_set(m, "", 1.0), IJ_E_UNKNOWN_PARAMETER);
+  CHECK_CODE(ij_model_get(m, "nope", &v), IJ_E_UNKNOWN_PARAMETER);
+  CHECK_CODE(ij_model_set(NULL, "N_u0", 1.0), IJ_E_NULL);
+  CHECK_CODE(ij_model_set(m, NULL, 1.0), IJ_E_NULL);
+  CHECK_CODE(ij_model_get(m, "N_u0", NULL), IJ_E_NULL);
+  CHECK_CODE(ij_model_get(NULL, "N_u0", &v), IJ_E_NULL);
+  /* scale */
+  CHECK_CODE(ij_model_set(m, "N_u0", 20.0), IJ_OK);
+  CHECK_CODE(ij_model_scale(m, 0.0, 1.0), IJ_E_PARAMETER);
+  CHECK_CODE(ij_model_scale(m, 1.0, -1.0), IJ_E_PARAMETER);
+  CHECK_CODE(ij_model_scale(m, NAN, 1.0), IJ_E_NONFINITE);
+  CHECK_CODE(ij_model_scale(NULL, 1.0, 1.0), IJ_E_NULL);
+  CHECK_CODE(ij_model_get(m, "sigma_ref", &v), IJ_OK); CHECK(v == 1.0);
+  CHECK_CODE(ij_model_scale(m, 1e6, 1e-3), IJ_OK);
+  CHECK_CODE(ij_model_get(m, "sigma_ref", &v), IJ_OK); CHECK(v == 1e6);
+  CHECK_CODE(ij_model_get(m, "N_u0", &v), IJ_OK); CHECK(rel_close(v, 2e10, 1e-15));
+  CHECK_CODE(ij_model_get(m, "phi_deg", &v), IJ_OK); CHECK(v == 29.0);
+  ij_model_destroy(m);
+  ij_model_destroy(NULL); /* allowed */
+}
+
+static void test_state_init(void) {
+  ij_model *m = ij_model_create();
+  ij_state s, keep;
+  const double t = tan(29.0 * 3.14159265358979323846 / 180.0);
+  memset(&s, 0xAB, sizeof s);
+  memcpy(&keep, &s, sizeof s);
+  CHECK_CODE(ij_state_init(m, &s, 0.0, -1.0), IJ_E_STATE);
+  CHECK_CODE(ij_state_init(m, &s, 1.0, 1.0), IJ_E_STATE);
+  CHECK_CODE(ij_state_init(m, &s, NAN, 1.0), IJ_E_NONFINITE);
+  CHECK_CODE(ij_state_init(m, &s, 0.0, INFINITY), IJ_E_NONFINITE);
+  CHECK_CODE(ij_state_init(NULL, &s, 0.0, 1.0), IJ_E_NULL);
+  CHECK_CODE(ij_state_init(m, NULL, 0.0, 1.0), IJ_E_NULL);
+  CHECK(memcmp(&s, &keep, sizeof s) == 0);
+  CHECK_CODE(ij_state_init(m, &s, 0.5 * t * 3.0, 3.0), IJ_OK);
+  CHECK(s.tau == 0.5 * t * 3.0 && s.sigma == 3.0 && s.u == 0.0 && s.gamma == 0.0);
+  CHECK(s.opening == 0.0 && s.flags == 0);
+  CHECK_CODE(ij_state_init(m, &s, -t * 3.0, 3.0), IJ_OK); /* on the line, negative */
+  CHECK_CODE(ij_state_init(m, &s, 0.0, 0.0), IJ_OK);      /* virgin */
+  ij_model_destroy(m);
+}
+
+static void test_step_ctd(void) {
+  ij_model *m = ij_model_create();
+  ij_state s;
+  const double us[4] = {0.07, 0.21, 0.35, 0.58};
+  const double paper[4] = {0.90, 4.69, 10.08, 21.5};
+  double worst = 0.0, k, s0;
+  int i;
+  for (i = 0; i < 4; ++i) {
+    CHECK_CODE(ij_state_init(m, &s, 0.0, 0.0), IJ_OK);
+    CHECK_CODE(ij_step(m, &s, 0.0, us[i], 1e-10), IJ_OK);
+    if (fabs(s.sigma / closed_form(us[i], 20.0) - 1.0) > worst) worst = fabs(s.sigma / closed_form(us[i], 20.0) - 1.0);
+    CHECK(fabs(s.sigma - paper[i]) <= (i == 3 ? 0.05 : 0.005));
+    CHECK(s.tau == 0.0 && s.u == us[i] && s.gamma == 0.0);
+  }
+  /* many steps */
+  CHECK_CODE(ij_state_init(m, &s, 0.0, 0.0), IJ_OK);
+  for (i = 1; i <= 58; ++i) {
+    CHECK_CODE(ij_step(m, &s, 0.0, 0.01, 1e-8), IJ_OK);
+    if (fabs(s.sigma / closed_form(s.u, 20.0) - 1.0) > worst) worst = fabs(s.sigma / closed_form(s.u, 20.0) - 1.0);
+  }
+  /* unloading with 2.7 N */
+  s0 = pow(s.sigma, 2.0 / 3.0);
+  k = 2.0 * 2.7 * 20.0 / 3.0;
+  CHECK_CODE(ij_step(m, &s, 0.0, -0.1, 1e-10), IJ_OK);
+  CHECK(rel_close(s.sigma, pow(s0 - k * 0.1, 1.5), 1e-9));
+  printf("C ABI: CTD closed form max rel err %.2e\n", worst);
+  CHECK(worst <= 1e-9);
+  /* past sigma = 0: opens */
+  CHECK_CODE(ij_step(m, &s, 0.0, -0.3, 1e-10), IJ_OK);
+  CHECK(s.sigma == 0.0 && s.tau == 0.0 && s.opening > 0.0 && (s.flags & IJ_FLAG_OPEN));
+  /* sliding flag */
+  CHECK_CODE(ij_state_init(m, &s, tan(29.0 * 3.14159265358979323846 / 180.0) * 2.0, 2.0), IJ_OK);
+  CHECK_CODE(ij_step(m, &s, 0.1, 0.0, 1e-9), IJ_OK);
+  CHECK((s.flags & IJ_FLAG_SLIDING) != 0);
+  ij_model_destroy(m);
+}
+
+static void test_step_errors(void) {
+  ij_model *m = ij_model_create();
+  ij_state s, keep;
+  const double bad_tols[5] = {0.0, -1e-8, 1.0, 2.0, NAN};
+  int i;
+  CHECK_CODE(ij_state_init(m, &s, 0.2, 2.0), IJ_OK);
+  CHECK_CODE(ij_step(m, &s, 0.05, 0.01, 1e-8), IJ_OK); /* some history */
+  memcpy(&keep, &s, sizeof s);
+  CHECK_CODE(ij_step(m, &s, NAN, 0.0, 1e-8), IJ_E_NONFINITE);
+  CHECK_CODE(ij_step(m, &s, 0.0, NAN, 1e-8), IJ_E_NONFINITE);
+  CHECK_CODE(ij_step(m, &s, INFINITY, 0.0, 1e-8), IJ_E_NONFINITE);
+  CHECK_CODE(ij_step(m, &s, 0.0, -INFINITY, 1e-8), IJ_E_NONFINITE);
+  CHECK_CODE(ij_step(m, &s, 0.1, 0.0, INFINITY), IJ_E_NONFINITE);
+  for (i = 0; i < 4; ++i) CHECK_CODE(ij_step(m, &s, 0.1, 0.0, bad_tols[i]), IJ_E_TOLERANCE);
+  CHECK(ij_step(m, &s, 0.1, 0.0, bad_tols[4]) < 0);
+  CHECK_CODE(ij_step(NULL, &s, 0.1, 0.0, 1e-8), IJ_E_NULL);
+  CHECK_CODE(ij_step(m, NULL, 0.1, 0.0, 1e-8), IJ_E_NULL);
+  CHECK(memcmp(&s, &keep, sizeof s) == 0);
+  /* an inadmissible state given by the host: rejected and untouched */
+  s.tau = 10.0;
+  memcpy(&keep, &s, sizeof s);
+  CHECK_CODE(ij_step(m, &s, 0.1, 0.0, 1e-8), IJ_E_STATE);
+  CHECK(memcmp(&s, &keep, sizeof s) == 0);
+  s.tau = 0.0; s.sigma = -1.0;
+  memcpy(&keep, &s, sizeof s);
+  CHECK_CODE(ij_step(m, &s, 0.1, 0.0, 1e-8), IJ_E_STATE);
+  CHECK(memcmp(&s, &keep, sizeof s) == 0);
+  s.sigma = NAN;
+  memcpy(&keep, &s, sizeof s);
+  CHECK_CODE(ij_step(m, &s, 0.1, 0.0, 1e-8), IJ_E_NONFINITE);
+  CHECK(memcmp(&s, &keep, sizeof s) == 0);
+  s.sigma = 1.0; s.opening = 0.5; /* open but stressed */
+  memcpy(&keep, &s, sizeof s);
+  CHECK_CODE(ij_step(m, &s, 0.1, 0.0, 1e-8), IJ_E_STATE);
+  CHECK(memcmp(&s, &keep, sizeof s) == 0);
+  ij_model_destroy(m);
+}
+
+static void test_batch(void) {
+  enum { N = 5 };
+  ij_model *m = ij_model_create();
+  ij_state st[N], one, keep_bad;
+  double dg[N] = {0.1, 0.02, NAN, -0.05, 0.0};
+  double du[N] = {0.0, 0.01, 0.0, -0.001, 0.02};
+  int status[N], i;
+  for (i = 0; i < N; ++i) CHECK_CODE(ij_state_init(m, &st[i], 0.1 * i, 1.0 + i), IJ_OK);
+  memcpy(&keep_bad, &st[2], sizeof keep_bad);
+  CHECK_CODE(ij_step_batch(m, N, st, dg, du, 1e-9, status), IJ_E_NONFINITE);
+  CHECK(status[0] == IJ_OK && status[1] == IJ_OK && status[2] == IJ_E_NONFINITE);
+  CHECK(status[3] == IJ_OK && status[4] == IJ_OK);
+  CHECK(memcmp(&st[2], &keep_bad, sizeof keep_bad) == 0);
+  for (i = 0; i < N; ++i) {
+    if (i == 2) continue;
+    CHECK_CODE(ij_state_init(m, &one, 0.1 * i, 1.0 + i), IJ_OK);
+    CHECK_CODE(ij_step(m, &one, dg[i], du[i], 1e-9), IJ_OK);
+    CHECK(memcmp(&one, &st[i], sizeof one) == 0); /* same as one step */
+  }
+  /* status may be NULL; n = 0 is fine; NULL arrays are not */
+  CHECK_CODE(ij_step_batch(m, 0, NULL, NULL, NULL, 1e-8, NULL), IJ_OK);
+  dg[2] = 0.0;
+  CHECK_CODE(ij_step_batch(m, N, st, dg, du, 1e-8, NULL), IJ_OK);
+  CHECK_CODE(ij_step_batch(NULL, N, st, dg, du, 1e-8, status), IJ_E_NULL);
+  CHECK_CODE(ij_step_batch(m, N, NULL, dg, du, 1e-8, status), IJ_E_NULL);
+  CHECK_CODE(ij_step_batch(m, N, st, NULL, du, 1e-8, status), IJ_E_NULL);
+  CHECK_CODE(ij_step_batch(m, N, st, dg, NULL, 1e-8, status), IJ_E_NULL);
+  CHECK_CODE(ij_step_batch(m, N, st, dg, du, 0.0, status), IJ_E_TOLERANCE);
+  ij_model_destroy(m);
+}
+
+static void test_increment_moduli(void) {
+  ij_model *m = ij_model_create();
+  double dtau = -7, dsig = -7, plus[4], minus[4];
+  CHECK_CODE(ij_increment(m, 0.0, 1.0, 0.1, 0.0, &dtau, &dsig), IJ_OK);
+  CHECK(rel_close(dtau, 0.38, 1e-14) && rel_close(dsig, -0.24, 1e-14));
+  CHECK_CODE(ij_increment(m, 0.0, 1.0, 0.0, 0.1, &dtau, &dsig), IJ_OK);
+  CHECK(dtau == 0.0 && rel_close(dsig, 2.0, 1e-14));
+  CHECK_CODE(ij_increment(m, 0.0, 1.0, 0.0, -0.1, &dtau, &dsig), IJ_OK);
+  CHECK(rel_close(dsig, -5.4, 1e-14));
+  CHECK_CODE(ij_increment(m, 0.0, 1.0, NAN, 0.0, &dtau, &dsig), IJ_E_NONFINITE);
+  CHECK_CODE(ij_increment(m, 5.0, 1.0, 0.1, 0.0, &dtau, &dsig), IJ_E_STATE);
+  CHECK_CODE(ij_increment(m, 0.0, 1.0, 0.1, 0.0, NULL, &dsig), IJ_E_NULL);
+  CHECK_CODE(ij_moduli(m, 0.0, 1.0, plus, minus), IJ_OK);
+  CHECK(plus[0] == 3.8 && plus[1] == 0.0 && plus[2] == -2.4 && rel_close(plus[3], 20.0, 1e-15));
+  CHECK(minus[0] == 3.8 && minus[2] == -2.4 && rel_close(minus[3], 54.0, 1e-14));
+  CHECK_CODE(ij_moduli(m, 0.0, -1.0, plus, minus), IJ_E_STATE);
+  CHECK_CODE(ij_moduli(m, 0.0, 1.0, NULL, minus), IJ_E_NULL);
+  ij_model_destroy(m);
+}
+
+static void test_messages(void) {
+  const int codes[10] = {IJ_OK, IJ_E_NULL, IJ_E_NONFINITE, IJ_E_PARAMETER, IJ_E_UNKNOWN_PARAMETER,
+                         IJ_E_STATE, IJ_E_TOLERANCE, IJ_E_SUBSTEPS, IJ_E_ROOT, IJ_E_LEG};
+  const char *unknown = ij_status_message(-100);
+  int i, j;
+  CHECK(unknown != NULL && strlen(unknown) > 0);
+  CHECK(ij_status_message(1) != NULL);
+  for (i = 0; i < 10; ++i) {
+    const char *msg = ij_status_message(codes[i]);
+    CHECK(msg != NULL && strlen(msg) > 3);
+    CHECK(strcmp(msg, unknown) != 0);
+    for (j = 0; j < i; ++j) CHECK(strcmp(msg, ij_status_message(codes[j])) != 0);
+  }
+  CHECK(strcmp(ij_status_message(IJ_OK), "success") == 0);
+  CHECK(ij_version() != NULL && strcmp(ij_version(), "0.1.0") == 0);
+}
+
+int main(void) {
+  test_parameters();
+  test_state_init();
+  test_step_ctd();
+  test_step_errors();
+  test_batch();
+  test_increment_moduli();
+  test_messages();
+  printf("C ABI: %d checks, %d failures\n", checks, failures);
+  return failures == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+}
