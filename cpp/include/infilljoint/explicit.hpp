@@ -303,8 +303,11 @@ inline std::size_t explicit_chunk(const ExplicitConstants &c, std::size_t n, dou
       const double err_t = std::fabs(0.5 * (e1.dtau - e0.dtau));
       const double err_s = std::fabs(0.5 * (e1.dsigma - e0.dsigma));
       const double atpn = std::fabs(tpn), asn = std::fabs(sn);
-      const double sc_t = c.tol_abs_tau + c.tol * (tp > atpn ? tp : atpn);
-      const double sc_s = c.tol_abs_sigma + c.tol * (s > asn ? s : asn);
+      // the integrator's floor: sigma_ref, shrinking like (sigma/sigma_ref)^n below it
+      const double kmax = (K0 > K1 ? K0 : K1) * c.inv_sigma_ref_n;
+      const double fl = kmax < 1.0 ? kmax : 1.0;
+      const double sc_t = c.tol_abs_tau * fl + c.tol * (tp > atpn ? tp : atpn);
+      const double sc_s = c.tol_abs_sigma * fl + c.tol * (s > asn ? s : asn);
       ok = ok & (err_t <= sc_t) & (err_s <= sc_s) & (sn >= DBL_MIN) & (sn <= DBL_MAX) & (tpn >= 0.0) &
            (tpn < c.t * sn) & ((tpn >= c.tc * sn) == dil);
       if constexpr (Opts::tangent) { jac(e0, 0.5); jac(e1, 0.5); }
