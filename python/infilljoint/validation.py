@@ -406,6 +406,8 @@ def markdown(summary: dict) -> str:
             "not determined: " + fit["diagnosis"].get(k, "") if k in fit["undetermined"] else
             ("weak: " + fit["diagnosis"].get(k, "") if k in fit["weak"] else "fitted"))
         L.append(f"| {k} | {v:.4g} | {_fmt(u) if k in fit['free'] else ''} | {TABLE2[k]:.4g} | {st} |")
+    if fit.get("phi_law"):
+        L += ["", f"Log phi law: dphi_deg = {fit['phi_law']['dphi_deg']:.4g} deg per decade of sigma/sigma_ref."]
     if summary.get("fit_log"):
         fl = summary["fit_log"]
         L += ["", f"With the log phi law: phi_deg = {fl['parameters']['phi_deg']:.4g}, "
@@ -414,7 +416,8 @@ def markdown(summary: dict) -> str:
     kinds = {p["name"]: p["kind"] for p in fit["paths"]}
     for k, v in fit["residuals"].items():
         L.append(f"| {Path(k).name} | {kinds.get(k, '')} | {_fmt(v, '.4f')} |")
-    for label, key in (("constant phi (the paper)", "validation"), ("log phi law", "validation_log")):
+    primary = "log phi law" if summary.get("phi_law") == "log" else "constant phi (the paper)"
+    for label, key in ((primary, "validation"), ("log phi law", "validation_log")):
         if not summary.get(key):
             continue
         L += ["", f"## Validation, {label}: RMS error / range of the data, no fitting", "",
@@ -431,6 +434,13 @@ def markdown(summary: dict) -> str:
           "|---|---|---|---|"]
     for r in summary["dem_vs_paper"]["rows"]:
         L.append(f"| {r['quantity']} | {_fmt(r['paper'])} | {_fmt(r['data'])} | {_fmt(r['relation'])} |")
+    if summary["dem_vs_paper"].get("scaling"):
+        L += ["", f"Lengths: {summary['dem_vs_paper']['scaling']}."]
+    feats = summary["dem_vs_paper"].get("cnd") or []
+    if feats:
+        L += ["", "Per CND path: " + "; ".join(
+            f"sigma0 {f['sigma0']:g}: N_gamma0 {f['N_gamma0']:.3g}, G_gamma0 {f['G_gamma0']:.3g}, "
+            f"phi_c {f['phi_c_deg']:.3g} deg" for f in feats) + "."]
     L += ["", "## Figures", ""] + [f"![{Path(f).stem}]({Path(f).name})" for f in summary["figures"]]
     return "\n".join(L) + "\n"
 
@@ -439,50 +449,72 @@ def run_validation(data_dir, out, *, cnl_calibration=None, phi_law="both", free=
                    fix_constants=True, tol=1e-6, max_points=60, figures=True) -> dict:
     """Calibrate on the calibration legs of data_dir, predict the validation
     legs, compare with the paper's DEM, write figures, JSON and Markdown to
-    `out`. phi_law: "constant" (the paper), "log" or "both" (fit both,
-    report both; figures with the constant law)."""
+    `out`. phi_law: "constant" (the paper), "log", or "both" (both fitted and
+    reported; the constant law is the primary result and draws the figures).
+    Keys of the summary: fit/report/validation/validation_worst for the
+    primary law, fit_log/report_log/validation_log/validation_log_worst for
+    the log law when "both"."""
+    if phi_law not in ("constant", "log", "both"):
+        raise ValueError(f"phi_law must be constant, log or both, got {phi_law!r}")
     t0 = time.time()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = load_dataset(data_dir)
     cal, val = split(paths, cnl_calibration)
     kw = dict(free=free, hold=hold, fix_constants=fix_constants, tol=tol, max_points=max_points)
-    fit = calibrate(cnd=cal["cnd"], ctd=cal["ctd"], cnl=cal["cnl"], **kw)
-    pred = predict(fit.parameters, val, tol=tol)
+
+    def one(law):
+        fit = calibrate(cnd=cal["cnd"], ctd=cal["ctd"], cnl=cal["cnl"], phi_law=law, **kw)
+        pred = predict(fit.parameters, val, tol=tol, phi_law=fit.phi_law)
+        table = validation_table(pred)
+        ws = [r["worst"] for r in table]
+        # a path the relation could not replay counts as a failure (inf)
+        worst = max((w if math.isfinite(w) else float("inf")) for w in ws) if ws else float("nan")
+        return fit, pred, table, worst
+
+    laws = {"constant": [None], "log": ["log"], "both": [None, "log"]}[phi_law]
+    fit, pred, table, worst = one(laws[0])
     summary = {"data_dir": str(data_dir), "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+               "phi_law": "log" if laws[0] else "constant",
                "calibration_paths": {k: [Path(p.name).name for p in v] for k, v in cal.items()},
                "validation_paths": [Path(p.name).name for p in val],
                "fit": fit.to_dict(), "report": fit.report(),
-               "validation": validation_table(pred)}
-    ws = [r["worst"] for r in summary["validation"]]
-    summary["validation_worst"] = max(ws) if ws else float("nan")
-    if phi_law in ("log", "both"):
-        fit_log = calibrate(cnd=cal["cnd"], ctd=cal["ctd"], cnl=cal["cnl"], phi_law="log", **kw)
-        pred_log = {}
-        for p in val:
-            ps = p.subsample(400)
-            try:
-                pr = replay(fit_log.parameters, ps, tol=tol, phi_law=fit_log.phi_law)
-                rms = normalized_rms(ps, pr)
-                pred_log[p.name] = {"kind": p.kind, "sigma0": _sigma0(p), "K": p.stiffness, "rms": rms,
-                                    "worst": max(rms.values())}
-            except (ValueError, RuntimeError) as e:
-                pred_log[p.name] = {"kind": p.kind, "sigma0": _sigma0(p), "K": p.stiffness, "rms": {},
-                                    "worst": float("nan"), "error": str(e)}
-        summary["fit_log"] = fit_log.to_dict()
-        summary["report_log"] = fit_log.report()
-        summary["validation_log"] = validation_table(pred_log)
-        wl = [r["worst"] for r in summary["validation_log"]]
-        summary["validation_log_worst"] = max(wl) if wl else float("nan")
-        if phi_law == "log":
-            fit, pred = fit_log, {k: {**pred[k], **v} for k, v in pred_log.items()}
+               "validation": table, "validation_worst": worst}
+    if len(laws) > 1:
+        fit_log, _pred_log, table_log, worst_log = one("log")
+        summary.update(fit_log=fit_log.to_dict(), report_log=fit_log.report(), validation_log=table_log,
+                       validation_log_worst=worst_log)
     summary["dem_vs_paper"] = dem_vs_paper(paths, fit)
+    summary["dem_vs_paper"]["scaling"] = _scaling_note(data_dir)
     summary["figures"] = _figures(fit, cal, pred, out, tol) if figures else []
     summary["seconds"] = time.time() - t0
     (out / "validation.json").write_text(json.dumps(summary, indent=2, default=_json_default))
     (out / "validation.md").write_text(markdown(summary))
     fit.to_json(out / "calibration.json")
     return summary
+
+
+def _scaling_note(data_dir) -> str:
+    """How the data's lengths relate to the paper's (from metadata.json)."""
+    m = Path(data_dir) / "metadata.json"
+    if not m.exists():
+        return ("no metadata.json: lengths compared unscaled (the paper gives neither its gouge thickness "
+                "nor its grain sizes)")
+    try:
+        meta = json.loads(m.read_text())
+    except ValueError:
+        return "metadata.json unreadable: lengths compared unscaled"
+    parts = []
+    ls = meta.get("length_scale")
+    if isinstance(ls, dict):
+        parts.append(f"length scale factor {ls.get('factor', float('nan')):.4g} ({ls.get('rule', '')})")
+    H = (meta.get("sample") or {}).get("gouge_thickness_m")
+    if H:
+        parts.append(f"gouge thickness {float(H) * 1e3:.3g} mm")
+    units = (meta.get("units") or {}).get("csv")
+    if units:
+        parts.append(f"CSV units: {units}")
+    return "; ".join(parts) or "metadata.json gives no length scale: lengths compared unscaled"
 
 
 def _json_default(o):
