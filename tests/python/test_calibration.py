@@ -200,3 +200,15 @@ def test_log_phi_law_recovered_and_improves_validation(tmp_path):
     assert s["fit_log"]["phi_law"]["dphi_deg"] == pytest.approx(4.0, abs=0.3)
     assert s["validation_log_worst"] < s["validation_worst"]
     assert s["validation_log_worst"] < 0.03
+
+
+def test_top_level_bounds_and_weights(data):
+    """ij.calibrate is the same function; bounds are respected; a zero-weight path does not pull."""
+    fit = ij.calibrate(cnd=data["cnd"], ctd=data["ctd"], cnl=data["cnl"], free=["phi_deg"],
+                       start=TRUE, bounds={"phi_deg": (25.0, 30.0)}, tol=1e-6)
+    assert 25.0 <= fit.parameters.phi_deg <= 30.0
+    assert fit.parameters.phi_deg == pytest.approx(30.0, abs=0.05)  # the true 31 lies outside: at the bound
+    bad = {k: np.array(v) for k, v in data["cnd"][0].items()}
+    bad["tau"] = bad["tau"] * 1.5  # a corrupted path, switched off by its weight
+    fit = calibrate(cnd=[bad] + data["cnd"][1:], free=["G_gamma0"], start=TRUE, weights={"cnd[0]": 0.0}, tol=1e-6)
+    assert fit.parameters.G_gamma0 == pytest.approx(TRUE["G_gamma0"], rel=0.02)
