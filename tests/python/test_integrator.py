@@ -171,7 +171,9 @@ def test_step_splitting(case):
     d = _discrepancy(one, pieces, tol)
     _split_worst[0] = max(_split_worst[0], d)
     assert d <= SPLIT_MULTIPLE, (case, one, pieces)
-    assert one.opening == pytest.approx(pieces.opening, abs=1e-9 * (1 + abs(du)))
+    # the opening is a length: the integrator's length scale is sigma_ref / N_u0
+    lscale = P.sigma_ref / P.N_u0
+    assert abs(one.opening - pieces.opening) <= SPLIT_MULTIPLE * tol * (lscale + one.opening)
 
 
 def test_step_splitting_report():
