@@ -413,6 +413,9 @@ class Segment {
     // crossing x = tan(phi_c) at tau' = 0.
     const double sigma = normal_only_ ? (z(1) > 0 ? to_sigma(z(1)) : z(1)) : z(1);
     const double sigma_pos = std::max(sigma, 0.0);
+    // The flow-based events are meaningless past the apex (x reads 0 there,
+    // the moduli jump): the apex event takes that crossing.
+    if (!(l.sigma > 0.0) && (ev == ev_leave_line || ev == ev_slide_to_c || ev == ev_slide_to_d)) return 1.0;
     switch (ev) {
       case ev_up_tc: return m_.tc * sigma_pos - z(0);
       case ev_down_tc: return z(0) - m_.tc * sigma_pos;
