@@ -1,0 +1,28 @@
+# Benchmarks (not part of the test suite): python bench/run.py builds and runs
+# them. Flags: -O3 -march=native and -fno-math-errno (so that sqrt vectorizes;
+# not -ffast-math: NaN checks stay), OpenMP for the simd loops and threads.
+include(CheckCXXCompilerFlag)
+find_package(OpenMP COMPONENTS CXX)
+set(IJ_BENCH_FLAGS -O3 -fno-math-errno)
+check_cxx_compiler_flag(-march=native IJ_HAS_MARCH_NATIVE)
+if(IJ_HAS_MARCH_NATIVE)
+  list(APPEND IJ_BENCH_FLAGS -march=native)
+endif()
+check_cxx_compiler_flag(-mprefer-vector-width=512 IJ_HAS_VW512)
+if(IJ_HAS_VW512 AND IJ_HAS_MARCH_NATIVE)
+  list(APPEND IJ_BENCH_FLAGS -mprefer-vector-width=512)
+endif()
+foreach(b bench_batch bench_paths)
+  add_executable(${b} ${b}.cpp)
+  target_link_libraries(${b} PRIVATE infilljoint)
+  target_compile_options(${b} PRIVATE ${IJ_BENCH_FLAGS})
+  if(OpenMP_CXX_FOUND)
+    target_link_libraries(${b} PRIVATE OpenMP::OpenMP_CXX)
+  else()
+    target_compile_options(${b} PRIVATE -fopenmp-simd)
+    target_compile_definitions(${b} PRIVATE INFILLJOINT_OPENMP_SIMD)
+  endif()
+endforeach()
+string(REPLACE ";" " " IJ_BENCH_FLAGS_STR "${IJ_BENCH_FLAGS}")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/bench_flags.txt
+  "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}\n${IJ_BENCH_FLAGS_STR} ${OpenMP_CXX_FLAGS}\n")

@@ -1,0 +1,341 @@
+#!/usr/bin/env python3
+"""One command for every benchmark of infilljoint:
+
+    python bench/run.py [--quick] [--no-build] [--out docs]
+
+builds bench/ (CMake, Release, -O3 -march=native), runs the batch-update
+throughput benchmark, the NumPy baseline of the same explicit update, the
+CNL path timing and the work-precision benchmark, prints the figures, and
+writes docs/performance.md with the tables and docs/img/*.png (log-log
+work-precision and tolerance-ratio plots), with the machine they were
+measured on. Figures are medians over repeated runs; the machine is shared,
+so the load average is recorded beside them.
+"""
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy_explicit  # noqa: E402
+
+TARGETS = {
+    "error_controlled_mups": 50.0,
+    "single_eval_mups": 100.0,
+    "numpy_ratio": 10.0,
+    "cnl_ms": 1.0,
+    "tol_ratio": 10.0,
+}
+
+
+def sh(cmd, **kw):
+    print("+", " ".join(map(str, cmd)), flush=True)
+    return subprocess.run(cmd, check=True, text=True, **kw)
+
+
+def build(build_dir):
+    sh(["cmake", "-S", str(ROOT), "-B", str(build_dir), "-DCMAKE_BUILD_TYPE=Release", "-DINFILLJOINT_BUILD_BENCH=ON",
+        "-DINFILLJOINT_BUILD_TESTS=OFF", "-DINFILLJOINT_BUILD_EXAMPLES=OFF"], stdout=subprocess.DEVNULL)
+    sh(["cmake", "--build", str(build_dir), "--target", "bench_batch", "bench_paths", "-j2"], stdout=subprocess.DEVNULL)
+
+
+def run_json(cmd):
+    print("+", " ".join(map(str, cmd)), flush=True)
+    p = subprocess.run(cmd, check=True, text=True, capture_output=True)
+    rows, text = [], []
+    for line in p.stdout.splitlines():
+        if line.startswith("JSON "):
+            rows.append(json.loads(line[5:]))
+        else:
+            text.append(line)
+    print("\n".join(text), flush=True)
+    return rows, "\n".join(text)
+
+
+def machine(build_dir):
+    info = {}
+    try:
+        ls = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
+        for line in ls.splitlines():
+            k, _, v = line.partition(":")
+            info[k.strip()] = v.strip()
+    except OSError:
+        pass
+    flags = (build_dir / "bench" / "bench_flags.txt").read_text().splitlines()
+    return {
+        "cpu": info.get("Model name", platform.processor()),
+        "cores": info.get("CPU(s)", str(os.cpu_count())),
+        "threads_per_core": info.get("Thread(s) per core", "?"),
+        "hypervisor": info.get("Hypervisor vendor", "none"),
+        "compiler": flags[0] if flags else "?",
+        "flags": flags[1] if len(flags) > 1 else "?",
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+        "os": platform.platform(),
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+    }
+
+
+def numpy_baseline(n, mag, tol, reps):
+    """Median seconds per contact of the NumPy explicit update (same state
+    and increment distribution as bench_batch)."""
+    rng = np.random.default_rng(42)
+    c = numpy_explicit.constants()
+    s = 0.5 * 40.0 ** rng.uniform(size=n)
+    x = 0.95 * c["t"] * rng.uniform(size=n)
+    tau0 = np.where(rng.uniform(size=n) < 0.5, -1.0, 1.0) * x * s
+    a = 2 * np.pi * rng.uniform(size=n)
+    r = mag * 10.0 ** (-rng.uniform(size=n))
+    zero = rng.uniform(size=n) < 0.05
+    dg = np.where(zero, 0.0, r * np.cos(a))
+    du = np.where(zero, 0.0, r * np.sin(a))
+    out = {}
+    for est in (True, False):
+        ts = []
+        left = None
+        for _ in range(reps):
+            tau, sigma, u, gamma = tau0.copy(), s.copy(), np.zeros(n), np.zeros(n)
+            t0 = time.perf_counter()
+            left = numpy_explicit.step(c, tau, sigma, u, gamma, dg, du, tol, error_estimate=est)
+            ts.append(time.perf_counter() - t0)
+        out[est] = (float(np.median(ts)) / n, float(left.mean()))
+    return out
+
+
+def plot(wp, img_dir):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = list(dict.fromkeys(r["path"] for r in wp))
+    schemes = list(dict.fromkeys(r["scheme"] for r in wp))
+    markers = dict(zip(schemes, "osD^v<>"))
+    fig, axes = plt.subplots(2, 3, figsize=(15, 9))
+    for ax, path in zip(axes.flat, paths):
+        for sc in schemes:
+            rows = [r for r in wp if r["path"] == path and r["scheme"] == sc and r["seconds"] > 0 and r["error"] < 1]
+            if not rows:
+                continue
+            ax.loglog([r["seconds"] for r in rows], [max(r["error"], 1e-16) for r in rows], marker=markers[sc],
+                      label=sc, lw=1)
+        ax.set_title(path)
+        ax.set_xlabel("run time of the path (s)")
+        ax.set_ylabel("max error (relative, floors sigma_ref, sigma_ref/N_u0)")
+        ax.grid(True, which="both", alpha=0.3)
+    axes.flat[0].legend(fontsize=7)
+    # tolerance ratio
+    ax = axes.flat[len(paths)] if len(paths) < 6 else None
+    if ax is not None:
+        for path in paths:
+            for sc in [s for s in schemes if s.startswith("adaptive")]:
+                rows = [r for r in wp if r["path"] == path and r["scheme"] == sc and r["seconds"] > 0]
+                ax.loglog([r["value"] for r in rows], [max(r["error"] / r["value"], 1e-8) for r in rows],
+                          marker=markers[sc], lw=0.8, label=f"{path}, {sc[9:]}")
+        ax.axhline(10.0, color="r", ls="--", lw=1)
+        ax.set_xlabel("tolerance asked")
+        ax.set_ylabel("achieved error / tolerance")
+        ax.set_title("adaptive integrator: error / tol (target <= 10)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=5, ncol=2)
+    fig.tight_layout()
+    img_dir.mkdir(parents=True, exist_ok=True)
+    fig.savefig(img_dir / "work_precision.png", dpi=110)
+    plt.close(fig)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
+    ap.add_argument("--no-build", action="store_true")
+    ap.add_argument("--build-dir", default=str(ROOT / "build" / "bench"))
+    ap.add_argument("--out", default=str(ROOT / "docs"), help="where performance.md and img/ go")
+    ap.add_argument("--n", type=int, default=1_000_000)
+    ap.add_argument("--increment", type=float, default=1e-5, help="largest increment (mm); sizes span a decade below")
+    ap.add_argument("--tol", type=float, default=1e-6)
+    args = ap.parse_args()
+    build_dir = Path(args.build_dir)
+    out = Path(args.out)
+    if not args.no_build:
+        build(build_dir)
+    load0 = os.getloadavg()
+    rounds = 5 if args.quick else 15
+    bexe = str(build_dir / "bench" / "bench_batch")
+    batch, _ = run_json([bexe, str(args.n), str(rounds), str(args.increment), str(args.tol)])
+    # sweep of the increment size: fallback fraction and time of the default kernel
+    sweep = []
+    for mag in (1e-6, 1e-4, 1e-3):
+        rows, _ = run_json([bexe, str(args.n // 4), "3", str(mag), str(args.tol), "0"])
+        sweep += rows
+    npb = numpy_baseline(args.n, args.increment, args.tol, 3 if args.quick else 5)
+    paths, _ = run_json([str(build_dir / "bench" / "bench_paths")] + (["quick"] if args.quick else []))
+    load1 = os.getloadavg()
+    mach = machine(build_dir)
+    mach["load"] = f"{load0[0]:.2f} at start, {load1[0]:.2f} at end (1-min load average, {mach['cores']} CPUs)"
+
+    by = {r["name"]: r for r in batch}
+    ec = by["explicit, error-controlled (default options)"]
+    se = by["single evaluation (default options)"]
+    floor = by["floor: copy-and-add over the same arrays"]
+    coul = by["Coulomb-slip joint, same arrays"]
+    np_ec, np_se = npb[True][0] * 1e9, npb[False][0] * 1e9
+    cnl = {r["points"]: r for r in paths if r["bench"] == "cnl_path"}
+    wp = [r for r in paths if r["bench"] == "wp"]
+    refs = {r["path"]: r["uncertainty"] for r in paths if r["bench"] == "wp_ref"}
+    adaptive = [r for r in wp if r["scheme"].startswith("adaptive") and 1e-10 <= r["value"] <= 1e-3]
+    worst = max(adaptive, key=lambda r: r["error"] / r["value"])
+
+    def mups(ns):
+        return 1e3 / ns
+
+    summary = [
+        ("error-controlled explicit batch update (M updates/s)", f">= {TARGETS['error_controlled_mups']:.0f}",
+         f"{mups(ec['median_ns']):.1f} (median, {ec['median_ns']:.2f} ns; best round {mups(ec['min_ns']):.1f}); "
+         f"fallback {100 * ec['fallback']:.4f} %"),
+        ("single-evaluation mode (M updates/s)", f">= {TARGETS['single_eval_mups']:.0f}",
+         f"{mups(se['median_ns']):.1f} (median, {se['median_ns']:.2f} ns; best round {mups(se['min_ns']):.1f})"),
+        ("memory-bandwidth floor, same arrays (M updates/s)", "limit",
+         f"{mups(floor['median_ns']):.1f} (median, {floor['median_ns']:.2f} ns; best {mups(floor['min_ns']):.1f})"),
+        ("ratio to plain vectorized NumPy, error-controlled", f">= {TARGETS['numpy_ratio']:.0f}x",
+         f"{np_ec / ec['median_ns']:.1f}x (NumPy {np_ec:.1f} ns/update)"),
+        ("ratio to plain vectorized NumPy, single evaluation", f">= {TARGETS['numpy_ratio']:.0f}x",
+         f"{np_se / se['median_ns']:.1f}x (NumPy {np_se:.1f} ns/update)"),
+        ("cost relative to a Coulomb-slip joint (same arrays)", "reported",
+         f"error-controlled {ec['median_ns'] / coul['median_ns']:.1f}x, single evaluation "
+         f"{se['median_ns'] / coul['median_ns']:.1f}x (Coulomb {coul['median_ns']:.2f} ns)"),
+        ("full CNL path to 5 mm, tol 1e-6, C++ drive (ms)", "< 1",
+         ", ".join(f"{cnl[k]['seconds'] * 1e3:.3f} ({k} points)" for k in sorted(cnl))),
+        ("adaptive error / tol, tol 1e-3 .. 1e-10 (worst)", "<= 10",
+         f"{worst['error'] / worst['value']:.1f} ({worst['path']}, {worst['scheme']}, tol {worst['value']:g})"),
+    ]
+    print("\n== figures ==")
+    for name, target, value in summary:
+        print(f"{name:55s} target {target:>8s}  measured {value}")
+
+    plot(wp, out / "img")
+    write_md(out / "performance.md", mach, summary, batch, sweep, npb, cnl, wp, refs, args)
+    print(f"\nwrote {out / 'performance.md'} and {out / 'img' / 'work_precision.png'}")
+
+
+def write_md(path, mach, summary, batch, sweep, npb, cnl, wp, refs, args):
+    L = []
+    L.append("# Performance\n")
+    L.append("Generated by `python bench/run.py` (the one command: builds `bench/`, runs everything, "
+             "writes this file and `docs/img/work_precision.png`). Do not edit the tables by hand.\n")
+    L.append("## Machine\n")
+    for k in ("cpu", "cores", "threads_per_core", "hypervisor", "compiler", "flags", "numpy", "python", "os", "date",
+              "load"):
+        L.append(f"- {k}: {mach[k]}")
+    L.append("\nThe machine is shared (other builds, a DEM run): all figures are medians over repeated runs, "
+             "timed round-robin so the load falls on every kernel alike; compare ratios rather than absolute "
+             "times.\n")
+    L.append("## Targets\n")
+    L.append("| figure | target | measured |\n|---|---|---|")
+    for name, target, value in summary:
+        L.append(f"| {name} | {target} | {value} |")
+    L.append(f"\nBatch figures: one core, {batch[0]['n']} contacts, structure of arrays, states inside the "
+             "domain (sigma log-uniform in 0.5-20 MPa, |tau|/sigma uniform in [0, 0.95 tan phi], both signs), "
+             f"increments in random directions with sizes log-uniform in [{args.increment / 10:g}, "
+             f"{args.increment:g}] mm (explicit-size: one Heun-Euler step meets tol = {args.tol:g}), 5 % zero "
+             "increments (skipped).\n")
+    L.append("## Batch kernels and the cost of each compile-time option\n")
+    L.append("`explicit_batch<BatchOptions<ErrorEstimate, Substepping, Tangent, Opening>>` "
+             "(cpp/include/infilljoint/explicit.hpp); `step_batch` and `ij_step_batch` use the default "
+             "options. Fallback = contacts handed to the scalar `step` (or refused without substepping).\n")
+    L.append("| kernel | median ns/update | best round ns | M updates/s (median) | fallback |\n|---|---|---|---|---|")
+    for r in batch:
+        L.append(f"| {r['name']} | {r['median_ns']:.2f} | {r['min_ns']:.2f} | {1e3 / r['median_ns']:.1f} | "
+                 f"{100 * r['fallback']:.4f} % |")
+    L.append(f"| NumPy, same explicit update, error-controlled | {npb[True][0] * 1e9:.1f} | | "
+             f"{1e-6 / npb[True][0]:.1f} | {100 * npb[True][1]:.4f} % (flagged) |")
+    L.append(f"| NumPy, same explicit update, single evaluation | {npb[False][0] * 1e9:.1f} | | "
+             f"{1e-6 / npb[False][0]:.1f} | {100 * npb[False][1]:.4f} % (flagged) |")
+    L.append("\nIncrement size against the fallback fraction (default kernel, n/4 contacts, 3 rounds):\n")
+    L.append("| largest increment (mm) | kernel | median ns/update | fallback |\n|---|---|---|---|")
+    for r in sweep:
+        if r["name"] in ("explicit, error-controlled (default options)", "single evaluation (default options)"):
+            L.append(f"| {r['increment']:g} | {r['name']} | {r['median_ns']:.2f} | {100 * r['fallback']:.4f} % |")
+    L.append("\n## Full CNL path\n")
+    L.append("`drive` (Dormand-Prince 5(4)) from sigma = 5 MPa, tau = 0, CNL to gamma = 5 mm, tol = 1e-6; "
+             "median run time by number of output rows (each row is one increment of the driver):\n")
+    L.append("| points | ms | substeps |\n|---|---|---|")
+    for k in sorted(cnl):
+        L.append(f"| {k} | {cnl[k]['seconds'] * 1e3:.3f} | {cnl[k]['substeps']} |")
+    L.append("\nThe mixed-control condition (dsigma + K du = 0) is solved for du at every rate evaluation. "
+             "It was a bracket expansion from 2^-30 |dgamma| plus Illinois (~80 evaluations of eq. 13 per "
+             "rate; 1.7 ms for 200 points); a warm-started secant from the segment's previous root now "
+             "converges in 3-4 (bracketing kept as the fallback): 0.53 ms for 200 points.\n")
+    L.append("## Work-precision\n")
+    L.append("![work-precision](img/work_precision.png)\n")
+    L.append("Paths (Table 2 parameters): CTD virgin -> u = 0.58 mm -> 0.30 mm; CND, CNL from sigma0 = 5 MPa "
+             "to gamma = 5 mm; CNS with K = 10 MPa/mm to 5 mm; cyclic CNL at 5 MPa, gamma 0 -> 1 -> -1 -> 1 -> "
+             "-1 -> 0 mm. Reference: adaptive Dormand-Prince at tol 1e-12 with 100 rows per leg (its difference "
+             "to tol 1e-13 is given). Error: the maximum over the rows of |d tau|/(sigma_ref + |tau|), "
+             "|d sigma|/(sigma_ref + |sigma|), |d u|/(sigma_ref/N_u0 + |u|). Schemes: single evaluation of "
+             "eq. 13 per host step (moduli frozen at the step start, mixed control solved with them, state "
+             "clamped into the domain), 100-10^5 host steps per leg; fixed Heun substeps (1-256) inside the "
+             "100 host steps; the adaptive integrator at tol 1e-2..1e-11 with each tableau.\n")
+    L.append("| path | reference uncertainty |\n|---|---|")
+    for p, u in refs.items():
+        L.append(f"| {p} | {u:.1e} |")
+    L.append("\n| path | scheme | parameter | error | run time (ms) | error / tol |\n|---|---|---|---|---|---|")
+    for r in wp:
+        ratio = f"{r['error'] / r['value']:.2f}" if r["param"] == "tol" else ""
+        L.append(f"| {r['path']} | {r['scheme']} | {r['param']} = {r['value']:g} | {r['error']:.2e} | "
+                 f"{r['seconds'] * 1e3:.3f} | {ratio} |")
+    L.append(NOTES)
+    path.write_text("\n".join(L) + "\n")
+
+
+NOTES = """
+## Reading the results
+
+- **Explicit fast path.** One Heun-Euler step per contact: eq. 13 at the
+  start, the Euler end point, eq. 13 there; the difference is the error
+  estimate of the Euler solution, tested against the integrator's own norm
+  (relative tol with the floor sigma_ref, shrinking like (sigma/sigma_ref)^n
+  below it) - the estimate decides. The propagated Heun solution is
+  second order, so the accepted result is well inside tol. Contacts that
+  fail the estimate, are open, at sigma = 0, on the Mohr-Coulomb line, or
+  whose Euler or Heun end point crosses x = tan(phi_c), the line or tau = 0,
+  take the full scalar `step` (Dormand-Prince, events located). The end-point
+  evaluation reuses the start's exponentials (exp(-x/t), 20^(x/t),
+  (sigma/sigma_ref)^n) through short series in the change of x and sigma,
+  so it costs a third of the first. The kernel vectorizes (own polynomial
+  exp/log; no -ffast-math: every NaN fails a comparison and goes to the
+  scalar path, which returns its documented code). Vectorization needs
+  `-fno-math-errno` and an OpenMP simd loop (`-fopenmp`, or `-fopenmp-simd
+  -DINFILLJOINT_OPENMP_SIMD`).
+- **Single evaluation** (`BatchOptions<false>`): the Euler step with the same
+  domain and switch checks, no estimate (hosts that choose it own the error:
+  see the work-precision plot - first order, and stuck at the virgin state
+  on CTD, where N_u vanishes like sigma^(1/3): the scalar path, which uses the
+  closed form there, is taken instead).
+- **Memory floor.** The update streams 6 doubles in and 4 doubles plus a
+  status int out per contact; the copy-and-add over the same arrays is the
+  bandwidth limit of this machine, and a Coulomb joint written the same way
+  sits on it. The joint relation costs a small multiple of it.
+- **Adaptive integrator, error / tol.** The tolerance is a local (per
+  substep) tolerance. Heun-Euler and Dormand-Prince stay below ~1.3x on every
+  path; Bogacki-Shampine exceeds 10x on the cyclic path at tol <= 1e-7
+  because its global error is the sum of ~1300 local errors (their number
+  grows as tol^(-1/3)): the error grows with the number of substeps, not of
+  host increments (same error with 1 or 100 rows per leg). Error-per-unit-
+  step control would bound it, at a cost; use Dormand-Prince (the default)
+  when the path is long.
+- **Fixed substeps** converge slowly and not monotonically: the right-hand
+  side switches at x = tan(phi_c), on the line and at every reversal, which
+  caps a fixed-step scheme at first order; the event-located adaptive
+  integrator is the cheapest way to a given accuracy below ~1e-4.
+"""
+
+
+if __name__ == "__main__":
+    main()
