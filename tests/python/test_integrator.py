@@ -162,6 +162,8 @@ def _discrepancy(a, b, tol):
 @given(state_and_increment())
 def test_step_splitting(case):
     tau, sigma, dg, du = case
+    # ill-conditioned, documented below (test_unstable_x0_at_low_stress)
+    assume(not (0 < abs(tau) < 1e-6 and sigma < 0.15 and du > 0))
     tol = 1e-8
     one = ij.Joint(P, tau=tau, sigma=sigma)
     one.step(dg, du, tol)
@@ -174,6 +176,34 @@ def test_step_splitting(case):
     # the opening is a length: the integrator's length scale is sigma_ref / N_u0
     lscale = P.sigma_ref / P.N_u0
     assert abs(one.opening - pieces.opening) <= SPLIT_MULTIPLE * tol * (lscale + one.opening)
+
+
+def test_unstable_x0_at_low_stress():
+    """x = 0 is unstable under compression at low stress: d(x)/du ~
+    (G_u^+ f'(0) - N_u^+) x / sigma with G_u_max_plus f'(0) = 3.7 / (tan(phi)
+    (1 - 1/e)) = 10.6 > 20 (sigma/sigma_ref)^(1/3) for sigma < 0.147 MPa. From
+    sigma = 1e-4 to 1e-3 a tiny tau grows by exp(18.3): the relation itself
+    amplifies any perturbation 1e8-fold (pieces of 1/1000 resolve it)."""
+    tau0, du = 1e-12, 5.9e-4
+    pieces = ij.Joint(P, tau=tau0, sigma=1e-4)
+    for _ in range(1000):
+        pieces.step(0.0, du / 1000, 1e-10)
+    s0 = (1e-4) ** (2 / 3)
+    k = 2 * N0 / 3
+    growth = 3.7 / (T * (1 - math.exp(-1))) * 2 / k * (s0 ** -0.5 - (s0 + k * du) ** -0.5)
+    assert growth == pytest.approx(18.3, abs=0.05)
+    assert 1e7 < pieces.tau / tau0 < math.exp(growth)
+
+
+@pytest.mark.xfail(strict=True, reason="ill-conditioned: one step at tol 1e-8 controls tau to the absolute "
+                   "floor tol sigma_ref, far above tau = 1e-12, so it misses the exp(18) growth")
+def test_step_splitting_unstable_case():
+    one = ij.Joint(P, tau=1e-12, sigma=1e-4)
+    one.step(0.0, 5.9e-4, 1e-8)
+    pieces = ij.Joint(P, tau=1e-12, sigma=1e-4)
+    for _ in range(1000):
+        pieces.step(0.0, 5.9e-4 / 1000, 1e-8)
+    assert _discrepancy(one, pieces, 1e-8) <= SPLIT_MULTIPLE
 
 
 def test_step_splitting_report():
