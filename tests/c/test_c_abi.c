@@ -36,6 +36,36 @@ static int rel_close(double a, double b, double rel) {
 
 static double closed_form(double u, double N) { return pow(2.0 * N * u / 3.0, 1.5); }
 
+/* All parameter values of a model, in the order of ij_parameter_name. */
+static void snapshot(const ij_model *m, double *out) {
+  size_t i;
+  for (i = 0; i < ij_parameter_count(); ++i) {
+    out[i] = NAN;
+    ij_model_get(m, ij_parameter_name(i), &out[i]);
+  }
+}
+
+static void test_failures_keep_model(void) {
+  ij_model *m = ij_model_create();
+  double before[32], after[32];
+  size_t i;
+  snapshot(m, before);
+  for (i = 0; i < ij_parameter_count(); ++i) {
+    const char *name = ij_parameter_name(i);
+    CHECK_CODE(ij_model_set(m, name, NAN), IJ_E_PARAMETER);
+    CHECK_CODE(ij_model_set(m, name, -INFINITY), IJ_E_PARAMETER);
+    CHECK_CODE(ij_model_set(m, name, -1.0), IJ_E_PARAMETER); /* every parameter must be >= 0 */
+  }
+  CHECK_CODE(ij_model_set(m, "stiffness_decay_base", 1.0), IJ_E_PARAMETER);
+  CHECK_CODE(ij_model_set(m, "normal_exponent", 1.0), IJ_E_PARAMETER);
+  CHECK_CODE(ij_model_set(m, "no_such_name", 1.0), IJ_E_UNKNOWN_PARAMETER);
+  CHECK_CODE(ij_model_scale(m, -1.0, 1.0), IJ_E_PARAMETER);
+  CHECK_CODE(ij_model_scale(m, 1.0, INFINITY), IJ_E_NONFINITE);
+  snapshot(m, after);
+  CHECK(memcmp(before, after, ij_parameter_count() * sizeof(double)) == 0);
+  ij_model_destroy(m);
+}
+
 static void test_parameters(void) {
   ij_model *m = ij_model_create();
   double v = 0.0;
@@ -258,6 +288,7 @@ static void test_messages(void) {
 
 int main(void) {
   test_parameters();
+  test_failures_keep_model();
   test_state_init();
   test_step_ctd();
   test_step_errors();

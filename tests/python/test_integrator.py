@@ -399,3 +399,25 @@ def test_sliding_flag_on_forward_shear_on_line():
     assert not k.sliding and abs(k.tau) < T * k.sigma * (1 - 1e-3)
     assert k.tau == pytest.approx(T * 5.0 - 3.8 * 0.01, rel=1e-9)
     assert k.sigma == pytest.approx(5.0 - 3.4 * 0.01, rel=1e-9)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("tol", [1e-6, 1e-8, 1e-10])
+@settings(max_examples=800, deadline=None)
+@given(case=state_and_increment())
+def test_step_splitting_slow(case, tol):
+    tau, sigma, dg, du = case
+    assume(not (0 < abs(tau) < 1e-6 and sigma < 0.15 and du > 0))
+    one = ij.Joint(P, tau=tau, sigma=sigma)
+    one.step(dg, du, tol)
+    pieces = ij.Joint(P, tau=tau, sigma=sigma)
+    for _ in range(1000):
+        pieces.step(dg / 1000, du / 1000, tol)
+    d = _discrepancy(one, pieces, tol)
+    assert d <= SPLIT_MULTIPLE, (case, one, pieces)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(8, 40))
+def test_domain_on_long_random_paths_slow(seed):
+    test_domain_on_long_random_paths(seed)
