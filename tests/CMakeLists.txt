@@ -10,3 +10,15 @@ if(UNIX)
 endif()
 set_target_properties(test_c_abi PROPERTIES C_STANDARD 99)
 add_test(NAME c_abi COMMAND test_c_abi)
+
+# Stability stress tests (tests/cpp/test_stress.cpp): the short version runs
+# in ctest; the long one (10^6 increments per path, ~15 s) with
+# -DINFILLJOINT_LONG_TESTS=ON and `ctest -L long`, or `test_stress long`.
+option(INFILLJOINT_LONG_TESTS "Register the long stress tests (ctest -L long)" OFF)
+add_executable(test_stress cpp/test_stress.cpp)
+target_link_libraries(test_stress PRIVATE infilljoint)
+add_test(NAME stress COMMAND test_stress)
+if(INFILLJOINT_LONG_TESTS)
+  add_test(NAME stress_long COMMAND test_stress long)
+  set_tests_properties(stress_long PROPERTIES LABELS long TIMEOUT 600)
+endif()
