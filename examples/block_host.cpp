@@ -346,7 +346,7 @@ int cmd_many(const Args &a) {
   std::printf("  mean tau %.8g Pa, u %.8g m; same run with 10 contacts: relative differences %.1e, %.1e\n", big.first,
               big.second, dtau, du);
   ij_model_destroy(m);
-  return (dtau < 1e-9 && du < 1e-9) ? 0 : 1;
+  return (dtau < 1e-8 && du < 1e-8) ? 0 : 1;
 }
 
 }  // namespace

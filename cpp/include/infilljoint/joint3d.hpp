@@ -164,6 +164,12 @@ inline Status advance3d(const Model &m, State3D &s, const Control3D &c, double t
     long n = 0;
     while (p < 1.0) {
       if (++n > max_substeps) return Status::too_many_substeps;
+      // Near tau = 0 the rotation rate G_gamma0 |dgamma| / |tau| is large and
+      // the along-step could carry tau through zero in one substep: keep the
+      // change of tau per substep to a quarter of |tau| (floored at the error
+      // scale), which resolves the turn of tau as it passes near zero.
+      const double Tw = std::hypot(w.tau1, w.tau2);
+      if (Tw > 0.0) h = std::min(h, 0.25 * std::max(Tw, tol * m.stress_scale) / (m.p.G_gamma0 * G));
       const bool last = h >= 1.0 - p;
       if (last) h = 1.0 - p;
       State3D a = w, b = w;
