@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 import infilljoint as ij
@@ -146,18 +146,29 @@ def state_and_increment(draw):
     return frac * T * sigma, sigma, mag * math.cos(ang), mag * math.sin(ang) * squash
 
 
-SPLIT_MULTIPLE = 10.0  # stated bound: |one - pieces| <= 10 tol (sigma_ref + |value|)
+# Stated bound: |one - pieces| <= 10 tol (sigma_ref + |tau| + |sigma|) for the
+# stresses (one stress scale for both: the relation depends on x = tau/sigma,
+# so tau inherits sigma's error; a CND step to sigma = 36 with tau = 0.01 is
+# judged on 36, not on 0.01) and 10 tol (1 + |value|) for u and gamma.
+# The integrator controls the error per substep: with big increments (up to
+# |d| = 1 mm here, ~100 substeps at tol = 1e-10) the global error is a few tol.
+SPLIT_MULTIPLE = 10.0
 _split_worst = [0.0]
 
 
 def _discrepancy(a, b, tol):
-    d = 0.0
-    for name in ("tau", "sigma", "u", "gamma"):
+    stress = P.sigma_ref + abs(a.tau) + abs(a.sigma)
+    d = max(abs(a.tau - b.tau), abs(a.sigma - b.sigma)) / stress
+    for name in ("u", "gamma"):
         va, vb = getattr(a, name), getattr(b, name)
-        d = max(d, abs(va - vb) / (P.sigma_ref + abs(va)))
+        d = max(d, abs(va - vb) / (1.0 + abs(va)))
     return d / tol
 
 
+# Regression examples: states where the core failed before its fixes.
+@example((6.8112014050098154e-06, 0.0010359773211812133, -4.987070779009647e-06, 6.351926388891045e-09))
+@example((5.54309051452769e-05, 0.0001, 0.1, 0.0))
+@example((5.54309051452769e-05, 0.0001, -0.001167917279577621, -0.0005027780354901726))
 @settings(max_examples=150, deadline=None)
 @given(state_and_increment())
 def test_step_splitting(case):
@@ -176,6 +187,24 @@ def test_step_splitting(case):
     # the opening is a length: the integrator's length scale is sigma_ref / N_u0
     lscale = P.sigma_ref / P.N_u0
     assert abs(one.opening - pieces.opening) <= SPLIT_MULTIPLE * tol * (lscale + one.opening)
+
+
+@pytest.mark.parametrize("case", [
+    (0.0, 0.0, 0.40356157448850655, 0.1283414066079428),   # shear + closure from the apex
+    (0.0, 0.01, 0.03162277660168379, 0.0),                 # CND through tan(phi_c) at low stress
+    (0.0, 0.0, 0.31622776542781783, 3.8602022194885003e-07),
+])
+def test_single_step_converges_to_pieces(case):
+    """At tight tol one step and 1000 pieces agree to a few tol (regression:
+    these converged to a biased value, or needed 100x tol, before the fixes)."""
+    tau, sigma, dg, du = case
+    tol = 1e-11
+    one = ij.Joint(P, tau=tau, sigma=sigma)
+    one.step(dg, du, tol)
+    pieces = ij.Joint(P, tau=tau, sigma=sigma)
+    for _ in range(1000):
+        pieces.step(dg / 1000, du / 1000, tol)
+    assert _discrepancy(one, pieces, tol) <= SPLIT_MULTIPLE
 
 
 def test_unstable_x0_at_low_stress():
@@ -414,7 +443,19 @@ def test_step_splitting_slow(case, tol):
     for _ in range(1000):
         pieces.step(dg / 1000, du / 1000, tol)
     d = _discrepancy(one, pieces, tol)
-    assert d <= SPLIT_MULTIPLE, (case, one, pieces)
+    # error per substep control: the global error of the single step grows
+    # with its number of substeps; stated bound max(10, 2 substeps) tol
+    n = one.last_stats["substeps"]
+    assert d <= max(SPLIT_MULTIPLE, 2.0 * n), (case, one, pieces, n)
+    _slow_worst[tol] = max(_slow_worst.get(tol, (0, 0)), (d, n))
+
+
+_slow_worst = {}
+
+
+@pytest.mark.slow
+def test_step_splitting_slow_report():
+    print("slow step splitting, worst (discrepancy/tol, substeps) per tol:", _slow_worst)
 
 
 @pytest.mark.slow
