@@ -288,7 +288,7 @@ inline std::size_t explicit_chunk(const ExplicitConstants &c, std::size_t n, dou
     };
     if constexpr (Opts::error_estimate) {
       const double y = e0.dsigma * inv_s;  // sigma1 = sigma0 (1 + y)
-      const double s1_safe = (s1 >= DBL_MIN) & (s1 <= DBL_MAX) ? s1 : 1.0;
+      const double s1_safe = ((s1 >= DBL_MIN) & (s1 <= DBL_MAX)) ? s1 : 1.0;
       const double dx = tp1 / s1_safe - x0;
       const double z = dx * c.inv_t, zl = c.lb_over_t * dx;
       ok = ok & (std::fabs(y) <= 0.0625) & (std::fabs(z) <= 0.125) & (std::fabs(zl) <= 0.125);
