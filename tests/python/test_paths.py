@@ -190,3 +190,22 @@ def test_convergence_slow_variants(kind, K, sigma0):
           + ", ".join(f"{t:g}: {e:.2e}" for t, e in zip(TOLS, errs)))
     assert unc < 1e-12
     assert errs[-1] <= 10 * 1e-10 * (P.sigma_ref + np.abs(fine).max())
+
+
+def test_drive_unit_invariance_si():
+    """The same path in Pa and m (Parameters.si(), K in Pa/m) gives the same
+    response to ~tol."""
+    q = P.si()
+    legs = [ij.CTD(sigma=5.0), ij.CND(gamma=0.8), ij.CNS(gamma=1.5, stiffness=10.0), ij.CNL(gamma=0.2),
+            ij.CTD(u=0.05)]
+    legs_si = [ij.CTD(sigma=5.0e6), ij.CND(gamma=0.8e-3), ij.CNS(gamma=1.5e-3, stiffness=10.0e9),
+               ij.CNL(gamma=0.2e-3), ij.CTD(u=0.05e-3)]
+    tol = 1e-9
+    a = ij.drive(P, legs, points=40, tol=tol)
+    b = ij.drive(q, legs_si, points=40, tol=tol)
+    worst = 0.0
+    for name, k in (("tau", 1e6), ("sigma", 1e6), ("u", 1e-3), ("gamma", 1e-3)):
+        va, vb = getattr(a, name), getattr(b, name) / k
+        worst = max(worst, np.max(np.abs(va - vb) / (1 + np.abs(va))))
+    print(f"\ndrive in SI vs MPa/mm: max rel diff {worst:.1e}")
+    assert worst <= 10 * tol
