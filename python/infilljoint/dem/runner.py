@@ -43,7 +43,7 @@ CSV_HEADER = "gamma_mm,u_mm,tau_MPa,sigma_MPa"
 class Config:
     """Every micro-parameter and run setting; SI units unless stated."""
 
-    n_particles: int = 3000            # all particles incl. the two plate layers
+    n_particles: int = 2500            # all particles incl. the two plate layers
     seed: int = 1
     radii: tuple = (0.5e-3, 0.6e-3, 0.7e-3, 0.8e-3)   # four classes, equal numbers
     density: float = 2650.0
@@ -54,7 +54,8 @@ class Config:
     phi_micro_deg: float = 37.0
     K_unload: float = 4.0
     beta_r: float = 0.12               # paper value (LIGGGHTS epsd2: k_r = k_n R_eff^2)
-    eta_r: float = 1.0
+    eta_r: float = 1.0                 # paper value
+    eta_r_used: float = 0.05           # cap actually used (k_r is 52x the paper's)
     # damping substitute
     restitution: float = 0.2
     # sample preparation
@@ -63,17 +64,18 @@ class Config:
     p_compact: float = 1.0e6           # isotropic confinement of the dense state (Pa)
     p_release: float = 1.0e4           # "near zero" confinement after release (Pa)
     erate_fast: float = 30.0
-    phi_fast: float = 0.58
+    phi_fast: float = 0.60
     erate: float = 2.0
     erate_rel: float = 1.0
     relax_steps: int = 5000
+    settle_steps: int = 20000          # servo of the top plate to p_release
     plate_factor: float = 1.2          # plate layer thickness / largest diameter
     y_margin: float = 4.0e-3
     dt_factor: float = 0.2             # dt = dt_factor * sqrt(m_min / (K k_n,min))
     skin_factor: float = 0.25          # neighbour skin / smallest radius
     # loading
-    inertial_number: float = 1.0e-3    # target I at sigma0 for shear legs
-    ctd_rate_factor: float = 0.25      # CTD closing speed / shear speed at 1 MPa
+    inertial_number: float = 1.5e-3    # target I at sigma0 for shear legs
+    ctd_rate_factor: float = 0.1       # CTD closing speed / shear speed at 1 MPa
     sigma0_list: tuple = (1.0, 5.0, 10.0, 20.0)      # MPa
     ctd_max: float = 20.0              # MPa
     ctd_unload_to: float = 0.05        # MPa
@@ -86,8 +88,9 @@ class Config:
     ctd_after_unload_frac: float = 0.2  # unload to this fraction of sigma0
     rate_check_gamma: float = 2.0      # mm, half-rate CNL at 5 MPa up to here
     servo_alpha: float = 0.25          # proportional gain / stability bound
-    servo_ni: float = 400.0            # integral time, in time steps
-    nout: int = 500                    # output (averaging window) in steps
+    rest_steps: int = 4000             # plate held after a shear leg / before a branch
+    servo_ni: float = 150.0            # integral time, in time steps
+    nout: int = 250                    # output (averaging window) in steps
     chunk: int = 500
     thermo_every: int = 20000
     length_scale: object = "auto"     # "auto" (virgin CTD matches the paper) or a float
@@ -99,7 +102,7 @@ class Config:
                 gamma_max=1.5, cnl_stops=(0.5,), cns_K=(20.0,),
                 cnd_ctd_gamma=0.5, ctd_max=10.0, ctd_after_load_to=8.0,
                 rate_check_gamma=0.5, inertial_number=2.0e-3, relax_steps=3000,
-                nout=250, chunk=250)
+                ctd_rate_factor=0.25, nout=250, chunk=250)
         for k, v in kw.items():
             setattr(c, k, v)
         return c
@@ -190,7 +193,7 @@ def stiffness_matrices(cfg: Config):
     Ri, Rj = R[:, None], R[None, :]
     kn = 2.0 * cfg.Y * Ri * cfg.Y * Rj / (cfg.Y * Ri + cfg.Y * Rj)
     # paper: M_lim = eta_r |Fn| (Ri+Rj)/2; epsd2: rmu |Fn| RiRj/(Ri+Rj)
-    rmu = cfg.eta_r * (Ri + Rj) ** 2 / (2.0 * Ri * Rj)
+    rmu = cfg.eta_r_used * (Ri + Rj) ** 2 / (2.0 * Ri * Rj)
     return kn, rmu
 
 
@@ -469,6 +472,14 @@ def write_branch_driver(cfg, dv, branch: Branch, work: Path, common: dict,
                         servo_gains):
     lines = [_vars(dict(common, restart_in=branch.restart_in)),
              "include ${dem_dir}/branch.in\n"]
+    if "_g" in branch.restart_in:
+        # the state was saved in the middle of a shear: rest first (plate held)
+        lines.append("velocity ctrl set 0 0 0 units box\n"
+                     "fix hold_top top move linear 0 0 0 units box\n"
+                     f"run {cfg.rest_steps}\nunfix hold_top\n")
+    last_part = {}
+    for leg in branch.legs:
+        last_part[leg.name] = leg.part
     for leg in branch.legs:
         raw = f"raw_{leg.name}_{leg.part}.txt"
         (work / raw).unlink(missing_ok=True)
@@ -481,7 +492,9 @@ def write_branch_driver(cfg, dv, branch: Branch, work: Path, common: dict,
         else:
             v.update(v_shear=p["v_shear"], gam_stop=p["gam_stop"],
                      servo=p["servo"], sig0=p["sig0"], k_cns=p["k_cns"],
-                     kp=servo_gains["kp"], ki=servo_gains["ki"])
+                     kp=servo_gains["kp"], ki=servo_gains["ki"],
+                     rest_steps=(cfg.rest_steps if leg.part == last_part[leg.name]
+                                 else 0))
             lines.append(_vars(v) + "include ${dem_dir}/leg_shear.in\n")
         if leg.restart_out:
             lines.append(f"write_restart {leg.restart_out}\n")
@@ -499,7 +512,7 @@ def read_raw(path: Path):
     extra = []
     for line in path.read_text().splitlines():
         a = line.split()
-        if not a:
+        if not a or a[0].startswith("#"):
             continue
         vals = [float(x) for x in a]
         if len(vals) >= 8:
@@ -595,7 +608,28 @@ def _history(info, files):
     return list(reversed(chain))
 
 
-def quasi_static_report(cfg, dv, H, plan_v, series):
+def rest_report(work: Path):
+    """Change of tau and sigma while the plate is held after each shear leg."""
+    out = {}
+    pat0 = re.compile(r"^REST0 (\S+) tau=(\S+) sig=(\S+)$", re.M)
+    pat1 = re.compile(r"^REST1 (\S+) tau=(\S+) sig=(\S+)$", re.M)
+    for scr in sorted(work.glob("br_*.screen")):
+        text = scr.read_text(errors="replace")
+        before = {m[0]: (float(m[1]), float(m[2])) for m in pat0.findall(text)}
+        for name, t1, s1 in pat1.findall(text):
+            if name not in before:
+                continue
+            t0, s0 = before[name]
+            t1, s1 = float(t1), float(s1)
+            out[name.split(":")[0]] = {
+                "tau_before_MPa": t0 / 1e6, "tau_after_MPa": t1 / 1e6,
+                "sigma_before_MPa": s0 / 1e6, "sigma_after_MPa": s1 / 1e6,
+                "dtau_over_sigma": (t1 - t0) / max(s0, 1.0),
+                "dsigma_over_sigma": (s1 - s0) / max(s0, 1.0)}
+    return out
+
+
+def quasi_static_report(cfg, dv, H, plan_v, series, work=None):
     rep = {}
     # servo tracking on CNL / CNS legs (averaged rows, after the first 5%)
     track = {}
@@ -619,6 +653,7 @@ def quasi_static_report(cfg, dv, H, plan_v, series):
         if info["legs"][0].kind == "CND":
             drift[name] = {"u_drift_mm": float(np.max(np.abs(A[:, 1] - A[0, 1])) * 1e3)}
     rep["cnd_u_drift"] = drift
+    rep["rest"] = rest_report(work) if work is not None else {}
     # inertial numbers
     I = {}
     d = dv["d_mean"]
@@ -787,7 +822,7 @@ def length_scale(cfg, A):
 
 
 def run_all(cfg: Config, out: Path, np_procs=1, jobs=1, keep_work=False,
-            quiet=False):
+            quiet=False, resume=False):
     exe = find_liggghts()
     if not exe:
         print(INSTALL_HINT, file=sys.stderr)
@@ -807,6 +842,12 @@ def run_all(cfg: Config, out: Path, np_procs=1, jobs=1, keep_work=False,
     common = {"props_file": "props.in", "fric_file": "fric.in",
               "dem_dir": str(deck), "dt": dv["dt"], "skin": dv["skin"],
               "thermo_every": cfg.thermo_every}
+    # servo gains from the stiffness of the plate/gouge contact layer
+    n_c_per_area = 1.0 / dv["d_mean"] ** 2
+    kw = n_c_per_area * cfg.K_unload * dv["kn_mean"]          # Pa per m
+    kp = cfg.servo_alpha / (dv["dt"] * kw)
+    ki = kp / cfg.servo_ni
+    gains = {"kp": kp, "ki": ki, "K_wall_est_Pa_per_m": kw}
     # ---- preparation -------------------------------------------------------
     prep = work / "prepare_driver.in"
     prep.write_text(_vars(dict(common, data_file="sample.data", fric0_file="fric0.in",
@@ -814,26 +855,32 @@ def run_all(cfg: Config, out: Path, np_procs=1, jobs=1, keep_work=False,
                                erate=cfg.erate, erate_fast=cfg.erate_fast,
                                phi_fast=cfg.phi_fast, erate_rel=cfg.erate_rel,
                                relax_steps=cfg.relax_steps, chunk=cfg.chunk,
-                               t_plate=dv["t_plate"], y_margin=cfg.y_margin,
-                               d_ctrl=0.2 * min(cfg.radii), sum_r3=smp["sum_r3"],
-                               restart_file="virgin.restart"))
+                               sum_r3=smp["sum_r3"], released_file="released.restart"))
                     + "include ${dem_dir}/prepare.in\n")
-    print("phase 1/3: sample preparation (compaction, friction, release)", flush=True)
-    job = run_liggghts(exe, prep, work, np_procs, "prepare", quiet=quiet)
-    while (wt := job.poll()) is None:
-        time.sleep(2)
-    t_prep = wt
-    st = parse_state(work / "prepare_driver.screen")
+    plates = work / "plates_driver.in"
+    plates.write_text(_vars(dict(common, released_file="released.restart",
+                                 p_release=cfg.p_release, relax_steps=cfg.relax_steps,
+                                 t_plate=dv["t_plate"], y_margin=cfg.y_margin,
+                                 d_ctrl=0.2 * min(cfg.radii), sum_r3=smp["sum_r3"],
+                                 kp=kp, ki=ki, settle_steps=cfg.settle_steps,
+                                 restart_file="virgin.restart"))
+                      + "include ${dem_dir}/plates.in\n")
+    print("phase 1/3: sample preparation (compaction, friction, release, plates)",
+          flush=True)
+    t_prep = 0.0
+    for drv, label in ((prep, "prepare"), (plates, "plates")):
+        if label == "prepare" and resume and (work / "released.restart").exists():
+            print("[prepare] reusing released.restart", flush=True)
+            continue
+        job = run_liggghts(exe, drv, work, np_procs, label, quiet=quiet)
+        while (wt := job.poll()) is None:
+            time.sleep(2)
+        t_prep += wt
+    st = parse_state(work / "plates_driver.screen")
     # gouge thickness: distance of the plate centroids minus one plate
     # thickness (each centroid lies about t_plate/2 behind its inner face)
     H = st["yc"] - st["ycbot"] - dv["t_plate"]
     S = st["lx"] * st["lz"]
-    # servo gains from the stiffness of the plate/gouge contact layer
-    n_c_per_area = 1.0 / dv["d_mean"] ** 2
-    kw = n_c_per_area * cfg.K_unload * dv["kn_mean"]          # Pa per m
-    kp = cfg.servo_alpha / (dv["dt"] * kw)
-    ki = kp / cfg.servo_ni
-    gains = {"kp": kp, "ki": ki, "K_wall_est_Pa_per_m": kw}
     common.update(xc0=st["xc"], yc0=st["yc"])
     # ---- paths -------------------------------------------------------------
     # the virgin CTD runs first: it fixes the length scale (see docs/dem.md)
@@ -852,7 +899,7 @@ def run_all(cfg: Config, out: Path, np_procs=1, jobs=1, keep_work=False,
     _run_branches(exe, cfg, dv, rest, work, common, gains, np_procs, jobs, quiet, times)
     branches = virgin + rest
     index, series = collect(branches, work, out, lam)
-    qs = quasi_static_report(cfg, dv, H, pv, series)
+    qs = quasi_static_report(cfg, dv, H, pv, series, work)
     wall = time.time() - t_start
     kn, rmu = stiffness_matrices(cfg)
     meta = {
@@ -958,6 +1005,10 @@ def main(argv=None) -> int:
     r.add_argument("--particles", type=int, default=None)
     r.add_argument("--keep-work", action="store_true", help="keep restart files")
     r.add_argument("--quiet", action="store_true")
+    r.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a Config field (expert use; recorded in metadata)")
+    r.add_argument("--resume", action="store_true",
+                   help="reuse work/released.restart of an earlier run in --out")
     sub.add_parser("check", help="check that LIGGGHTS and the deck are usable")
     a = ap.parse_args(argv)
     if a.cmd == "check":
@@ -967,9 +1018,23 @@ def main(argv=None) -> int:
         cfg.seed = a.seed
     if a.particles is not None:
         cfg.n_particles = a.particles
+    for item in a.set:
+        key, _, val = item.partition("=")
+        if not hasattr(cfg, key):
+            ap.error(f"unknown Config field {key!r}")
+        old = getattr(cfg, key)
+        if isinstance(old, tuple):
+            val = tuple(float(x) for x in val.split(","))
+        elif isinstance(old, bool):
+            val = val.lower() in ("1", "true", "yes")
+        elif isinstance(old, int):
+            val = int(val)
+        elif isinstance(old, float):
+            val = float(val)
+        setattr(cfg, key, val)
     try:
         return run_all(cfg, Path(a.out), np_procs=a.np, jobs=a.jobs,
-                       keep_work=a.keep_work, quiet=a.quiet)
+                       keep_work=a.keep_work, quiet=a.quiet, resume=a.resume)
     except LiggghtsError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
