@@ -574,7 +574,9 @@ def collect(branches, work: Path, out: Path, lam: float = 1.0):
         if leg0.kind == "CNS":
             entry["K_MPa_per_mm"] = leg0.params["K_MPa_mm"]
         if leg0.kind in ("CNL", "CNS"):
-            entry["sigma_target_MPa"] = leg0.params["sig0"] / 1e6
+            # the servo holds (CNL) / starts from (CNS) the stress at the start
+            entry["sigma_target_MPa"] = round(float(conv[0, 3]), 6)
+            entry["sigma_nominal_MPa"] = leg0.params["sig0"] / 1e6
         entry["before"] = _history(info, files)
         if leg0.kind == "CTD":
             entry["direction"] = "loading" if leg0.params["dir"] > 0 else "unloading"
@@ -918,7 +920,7 @@ def run_all(cfg: Config, out: Path, np_procs=1, jobs=1, keep_work=False,
                        plate_area_m2=S,
                        n_gouge=int(st["ngouge"]), n_plate_top=int(st["ntop"]),
                        n_plate_bottom=int(st["nbot"]),
-                       solid_fraction_after_release=st["phi"]),
+                       periodic_cell=prepare_figures(work)),
         "units": {"csv": "mm and MPa (the deck runs in SI, physical size: "
                          "no length scaling)",
                   "signs": "sigma>0 compression, u>0 closure, tau>0 and gamma>0 "
@@ -933,6 +935,45 @@ def run_all(cfg: Config, out: Path, np_procs=1, jobs=1, keep_work=False,
     if not keep_work:
         for p in work.glob("*.restart"):
             p.unlink()
+    return 0
+
+
+def prepare_figures(work: Path):
+    """Pressure and solid fraction of the periodic cell at the end of each stage."""
+    res = {}
+    scr = work / "prepare_driver.screen"
+    if not scr.exists():
+        return res
+    text = scr.read_text(errors="replace")
+    for key in ("compaction_relaxed", "release_relaxed"):
+        m = re.findall(rf"^PROGRESS {key} p=(\S+) phi=(\S+)$", text, re.M)
+        if m:
+            res[key] = {"pressure_Pa": float(m[-1][0]), "solid_fraction": float(m[-1][1])}
+    return res
+
+
+def recollect(out: Path):
+    """Rebuild index.json and the checks of metadata.json from OUT/work."""
+    out = Path(out).resolve()
+    meta = json.loads((out / "metadata.json").read_text())
+    cfg = Config()
+    for k, v in meta["config"].items():
+        if hasattr(cfg, k):
+            setattr(cfg, k, tuple(v) if isinstance(getattr(cfg, k), tuple) else v)
+    dv = derived(cfg)
+    H = meta["sample"]["gouge_thickness_m"]
+    lam = meta["length_scale"]["factor"]
+    virgin, _ = build_plan(cfg, dv, H, 1.0, only="virgin")
+    rest, pv = build_plan(cfg, dv, H, lam, only="rest")
+    branches = virgin + rest
+    index, series = collect(branches, out / "work", out, lam)
+    meta["quasi_static"] = quasi_static_report(cfg, dv, H, pv, series, out / "work")
+    meta["sample"]["periodic_cell"] = prepare_figures(out / "work")
+    meta["sample"].pop("solid_fraction_after_release", None)
+    (out / "metadata.json").write_text(json.dumps(meta, indent=1))
+    (out / "index.json").write_text(json.dumps(index, indent=1))
+    print(f"re-collected {len(index)} CSV files in {out}")
+    _summary(meta["quasi_static"])
     return 0
 
 
@@ -1010,9 +1051,13 @@ def main(argv=None) -> int:
     r.add_argument("--resume", action="store_true",
                    help="reuse work/released.restart of an earlier run in --out")
     sub.add_parser("check", help="check that LIGGGHTS and the deck are usable")
+    c = sub.add_parser("collect", help="rebuild CSV/JSON from OUT/work of a run")
+    c.add_argument("--out", default="dem_out")
     a = ap.parse_args(argv)
     if a.cmd == "check":
         return check()
+    if a.cmd == "collect":
+        return recollect(Path(a.out))
     cfg = Config.smoke_config() if a.smoke else Config()
     if a.seed is not None:
         cfg.seed = a.seed
