@@ -183,7 +183,8 @@ def test_step_splitting(case):
         pieces.step(dg / 1000, du / 1000, tol)
     d = _discrepancy(one, pieces, tol)
     _split_worst[0] = max(_split_worst[0], d)
-    assert d <= SPLIT_MULTIPLE, (case, one, pieces)
+    # error per substep control: see test_step_splitting_slow
+    assert d <= max(SPLIT_MULTIPLE, 2.0 * one.last_stats["substeps"]), (case, one, pieces)
     # the opening is a length: the integrator's length scale is sigma_ref / N_u0
     lscale = P.sigma_ref / P.N_u0
     assert abs(one.opening - pieces.opening) <= SPLIT_MULTIPLE * tol * (lscale + one.opening)
