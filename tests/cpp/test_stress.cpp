@@ -83,6 +83,9 @@ void random_path_scalar(const ij::Model &m, long n, unsigned seed) {
     const int code = static_cast<int>(ij::step(m, s, dg, du, 1e-8));
     const char *why = "";
     if (code != 0) {
+      if (failures_seen < 3)
+        std::printf("  refused: tau %a sigma %a opening %a, d = (%a, %a), code %d\n", before.tau, before.sigma,
+                    before.opening, dg, du, code);
       ++failures_seen;
       // a failure must be documented and leave the state unchanged
       if (code != static_cast<int>(ij::Status::too_many_substeps) || std::memcmp(&before, &s, sizeof s) != 0)

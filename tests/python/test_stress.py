@@ -183,10 +183,18 @@ def test_random_path_joint_step_long():
     n = 200_000
     dg, du = random_increments(rng, n)
     j = ij.Joint(P, sigma=1.0)
+    refused = 0
     for i in range(n):
         if i % 97 == 0 or j.sigma > 1e4:
             tau, sigma = special_state(rng)
             j = ij.Joint(P, tau=tau, sigma=sigma)
-        j.step(dg[i], du[i], tol=1e-8)
+        before = (j.tau, j.sigma, j.u, j.gamma)
+        try:
+            j.step(dg[i], du[i], tol=1e-8)
+        except RuntimeError as e:  # the documented refusal (substep budget); state unchanged
+            assert "substep budget" in str(e)
+            assert (j.tau, j.sigma, j.u, j.gamma) == before
+            refused += 1
         if i % 100 == 0:
             admissible(j.tau, j.sigma, j.u, j.gamma)
+    assert refused <= n // 10000
