@@ -54,6 +54,7 @@ DEFAULT_FREE = ("N_gamma0", "N_gamma_dil", "G_gamma0", "G_gammaf", "N_u0", "N_uf
 #: the paper's fixed constants, held unless freed
 CONSTANTS = ("dilatancy_unload_ratio", "normal_unload_ratio", "stiffness_decay_base", "normal_exponent")
 MIN_POINTS = 3
+TAU0_NOISE = 0.01           # |tau0| below this x max sigma of the path is taken as 0
 MONOTONIC_JITTER = 1e-3     # tolerated step back of the control variable, x its span
 LOG_PHI_SIGMA_FLOOR = 0.1   # x sigma_ref, floor of sigma in the log law
 PENALTY = 10.0              # normalised residual given to a path the relation cannot replay
@@ -222,39 +223,46 @@ def _leg(kind: str, target: float, K: float):
     return CNS(gamma=target, stiffness=K)
 
 
-def _start(p, path: PathData, phi_deg: float):
+def _start_state(path: PathData, phi_deg: float) -> tuple:
+    """(tau, sigma, u, gamma, opening) of the path's first row, made
+    admissible: sigma < 0 -> 0; |tau| below TAU0_NOISE x the path's largest
+    sigma -> 0 (the measurement noise of a nominally unsheared state, which
+    the relation would otherwise amplify through G_u f(x)); tau clipped onto
+    the Mohr-Coulomb line of phi_deg."""
     sigma0 = max(float(path.sigma[0]), 0.0)
+    tau0 = float(path.tau[0])
+    if abs(tau0) <= TAU0_NOISE * max(float(np.max(np.abs(path.sigma))), 1e-300):
+        tau0 = 0.0
     t = math.tan(math.radians(phi_deg)) * sigma0
-    tau0 = min(max(float(path.tau[0]), -t), t)
-    return _core.Joint(p, tau=tau0, sigma=sigma0, u=float(path.u[0]), gamma=float(path.gamma[0]))
+    tau0 = min(max(tau0, -t), t)
+    return (tau0, sigma0, float(path.u[0]), float(path.gamma[0]), 0.0)
 
 
 def replay(p, path: PathData, tol: float = 1e-6, phi_law: dict | None = None) -> dict:
     """The relation's response along `path` from its first row, at the
     path's rows: dict of arrays gamma, u, tau, sigma. The start state is the
-    first row with tau clipped onto the Mohr-Coulomb line if it lies above it
-    and sigma < 0 set to 0. phi_law: None or {"kind": "log", "dphi_deg": ...}."""
+    first row made admissible (see _start_state). phi_law: None or
+    {"kind": "log", "dphi_deg": ...}: phi is then set from sigma at the start
+    of every increment between rows."""
     targets = path.control[1:]
+    legs = [_leg(path.kind, float(t), path.stiffness)._leg() for t in targets]
     if not phi_law:
-        legs = [_leg(path.kind, float(t), path.stiffness) for t in targets]
-        r = drive(p, legs, start=_start(p, path, p.phi_deg), tol=tol, points=1)
-        return {"gamma": r.gamma, "u": r.u, "tau": r.tau, "sigma": r.sigma}
+        g, u, t, sg, _fin, _st = _core._drive(p, legs, _start_state(path, p.phi_deg), tol, 1)
+        return {"gamma": g, "u": u, "tau": t, "sigma": sg}
     base = p.to_dict()
-    rows = {k: [] for k in ("gamma", "u", "tau", "sigma")}
-    q = _core.Parameters(**{**base, "phi_deg": _phi_at(phi_law, base, max(path.sigma[0], 0.0))})
-    j = _start(q, path, q.phi_deg)
-    for k in rows:
-        rows[k].append(getattr(j, k))
-    for t in targets:
-        q = _core.Parameters(**{**base, "phi_deg": _phi_at(phi_law, base, j.sigma)})
-        tl = math.tan(math.radians(q.phi_deg)) * j.sigma
-        start = _core.Joint(q, tau=min(max(j.tau, -tl), tl), sigma=j.sigma, u=j.u, gamma=j.gamma,
-                            opening=j.opening)
-        r = drive(q, [_leg(path.kind, float(t), path.stiffness)], start=start, tol=tol, points=1)
-        j = r.final
-        for k in rows:
-            rows[k].append(getattr(j, k))
-    return {k: np.array(v) for k, v in rows.items()}
+    q = _core.Parameters(**base)
+    q.phi_deg = _phi_at(phi_law, base, max(float(path.sigma[0]), 0.0))
+    state = _start_state(path, q.phi_deg)
+    rows = [state[:4]]
+    for lt in legs:
+        q.phi_deg = _phi_at(phi_law, base, state[1])
+        tl = math.tan(math.radians(q.phi_deg)) * state[1]
+        state = (min(max(state[0], -tl), tl),) + tuple(state[1:])
+        *_arrs, fin, _st = _core._drive(q, [lt], state, tol, 1)
+        state = tuple(fin)
+        rows.append(state[:4])
+    a = np.array(rows)
+    return {"tau": a[:, 0], "sigma": a[:, 1], "u": a[:, 2], "gamma": a[:, 3]}
 
 
 def _scales(path: PathData) -> dict:
@@ -452,7 +460,7 @@ def _param(d: dict):
 
 def calibrate(cnd=(), ctd=(), cnl=(), *, start=None, free=None, hold=None, bounds=None, weights=None,
               fix_constants=True, phi_law=None, tol=1e-6, max_points=60, cnl_outputs=("tau", "u"),
-              guess=True, max_nfev=None, verbose=0) -> CalibrationResult:
+              guess=True, multistart=True, max_nfev=None, verbose=0) -> CalibrationResult:
     """Fits the relation's parameters to measured CND, CTD and CNL paths.
 
     cnd, ctd, cnl: lists of CSV paths (contract layout), dicts of arrays,
@@ -465,7 +473,10 @@ def calibrate(cnd=(), ctd=(), cnl=(), *, start=None, free=None, hold=None, bound
     tol: integrator tolerance of the replay. max_points: rows per path used
     in the fit (evenly spread in the control variable). cnl_outputs: the
     quantities of the CNL shears fitted ("tau" alone = the friction angle
-    only, as in the paper; the default also fits u(gamma))."""
+    only, as in the paper; the default also fits u(gamma)). multistart: when
+    phi is free, also start from phi just above the data's largest mobilised
+    friction and keep the better fit. max_nfev: evaluations per start
+    (default 30 x (free + 1))."""
     from scipy.optimize import least_squares
 
     paths = _collect(cnd, ctd, cnl)
@@ -590,7 +601,7 @@ def calibrate(cnd=(), ctd=(), cnl=(), *, start=None, free=None, hold=None, bound
     # sheared CTD legs are clipped onto a too-low line and the fit can stall
     # in a local minimum).
     starts = [x0[act]]
-    if "phi_deg" in free and free.index("phi_deg") in act:
+    if multistart and "phi_deg" in free and free.index("phi_deg") in act:
         ip = act.index(free.index("phi_deg"))
         phim = max((_phi_m_max(p) for p in fit_paths), default=0.0)
         alt = x0[act].copy()
@@ -600,8 +611,8 @@ def calibrate(cnd=(), ctd=(), cnl=(), *, start=None, free=None, hold=None, bound
     sol = None
     for xa0 in starts:
         s_ = least_squares(fun_act, xa0, bounds=(lo[act], hi[act]), x_scale=xs[act], diff_step=1e-4,
-                           method="trf", xtol=1e-10, ftol=1e-10, gtol=1e-10,
-                           max_nfev=max_nfev or 100 * (len(act) + 1), verbose=verbose)
+                           method="trf", xtol=1e-8, ftol=1e-8, gtol=1e-8,
+                           max_nfev=max_nfev or 30 * (len(act) + 1), verbose=verbose)
         if sol is None or s_.cost < sol.cost:
             nfev = s_.nfev + (sol.nfev if sol is not None else 0)
             sol = s_

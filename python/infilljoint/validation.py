@@ -463,8 +463,9 @@ def run_validation(data_dir, out, *, cnl_calibration=None, phi_law="both", free=
     cal, val = split(paths, cnl_calibration)
     kw = dict(free=free, hold=hold, fix_constants=fix_constants, tol=tol, max_points=max_points)
 
-    def one(law):
-        fit = calibrate(cnd=cal["cnd"], ctd=cal["ctd"], cnl=cal["cnl"], phi_law=law, **kw)
+    def one(law, start=None):
+        extra = {} if start is None else {"start": start, "multistart": False}
+        fit = calibrate(cnd=cal["cnd"], ctd=cal["ctd"], cnl=cal["cnl"], phi_law=law, **kw, **extra)
         pred = predict(fit.parameters, val, tol=tol, phi_law=fit.phi_law)
         table = validation_table(pred)
         ws = [r["worst"] for r in table]
@@ -481,7 +482,8 @@ def run_validation(data_dir, out, *, cnl_calibration=None, phi_law="both", free=
                "fit": fit.to_dict(), "report": fit.report(),
                "validation": table, "validation_worst": worst}
     if len(laws) > 1:
-        fit_log, _pred_log, table_log, worst_log = one("log")
+        # warm start from the constant-phi fit (dphi_deg = 0 is that fit)
+        fit_log, _pred_log, table_log, worst_log = one("log", start=fit.parameters.to_dict())
         summary.update(fit_log=fit_log.to_dict(), report_log=fit_log.report(), validation_log=table_log,
                        validation_log_worst=worst_log)
     summary["dem_vs_paper"] = dem_vs_paper(paths, fit)

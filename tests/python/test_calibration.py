@@ -194,12 +194,15 @@ def test_cli_calibrate_on_folder(tmp_path, capsys):
 @pytest.mark.slow
 def test_log_phi_law_recovered_and_improves_validation(tmp_path):
     """Data made with phi falling 4 deg per decade of sigma: the log law finds
-    dphi back and predicts the validation legs better than constant phi."""
+    dphi back and predicts tau on the validation legs better than constant
+    phi. (u on CNL is not asserted: a phi a few tenths of a degree low makes
+    the relation reach the line and stop dilating, see docs/calibration.md.)"""
     d = V.synthetic_dataset(tmp_path / "data", noise=0.005, points=50, dphi_deg=4.0)
     s = V.run_validation(d, tmp_path / "out", phi_law="both", figures=False, max_points=50)
     assert s["fit_log"]["phi_law"]["dphi_deg"] == pytest.approx(4.0, abs=0.3)
-    assert s["validation_log_worst"] < s["validation_worst"]
-    assert s["validation_log_worst"] < 0.03
+    tau_c = max(r["rms_tau"] for r in s["validation"])
+    tau_l = max(r["rms_tau"] for r in s["validation_log"])
+    assert tau_l < 0.5 * tau_c and tau_l < 0.02
 
 
 def test_top_level_bounds_and_weights(data):
