@@ -464,7 +464,7 @@ def run_validation(data_dir, out, *, cnl_calibration=None, phi_law="both", free=
     kw = dict(free=free, hold=hold, fix_constants=fix_constants, tol=tol, max_points=max_points)
 
     def one(law, start=None):
-        extra = {} if start is None else {"start": start, "multistart": False}
+        extra = {} if start is None else {"start": start}
         fit = calibrate(cnd=cal["cnd"], ctd=cal["ctd"], cnl=cal["cnl"], phi_law=law, **kw, **extra)
         pred = predict(fit.parameters, val, tol=tol, phi_law=fit.phi_law)
         table = validation_table(pred)
@@ -482,7 +482,7 @@ def run_validation(data_dir, out, *, cnl_calibration=None, phi_law="both", free=
                "fit": fit.to_dict(), "report": fit.report(),
                "validation": table, "validation_worst": worst}
     if len(laws) > 1:
-        # warm start from the constant-phi fit (dphi_deg = 0 is that fit)
+        # warm start from the constant-phi fit (dphi_deg = 0 is that fit), plus the phi multistart
         fit_log, _pred_log, table_log, worst_log = one("log", start=fit.parameters.to_dict())
         summary.update(fit_log=fit_log.to_dict(), report_log=fit_log.report(), validation_log=table_log,
                        validation_log_worst=worst_log)
