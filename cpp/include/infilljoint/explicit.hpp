@@ -142,6 +142,34 @@ INFILLJOINT_INLINE double log(double x) noexcept {
   return e * ln2_hi + (e * ln2_lo + log_m);
 }
 
+// log in two parts so that a caller can share the one division with others:
+// log_split gives m in [sqrt(1/2), sqrt(2)) and e with x = 2^e m;
+// log_join(m, e, 1/(m+1)) finishes it.
+INFILLJOINT_INLINE void log_split(double x, double &m, double &e) noexcept {
+  const std::uint64_t b = to_bits(x);
+  constexpr std::uint64_t sqrt_half_bits = 0x3fe6a09e667f3bcdull, off = std::uint64_t(1024) << 52;
+  const std::uint64_t eo = (b - sqrt_half_bits + off) >> 52;
+  m = from_bits(b + off - (eo << 52));
+  constexpr double shifter = 6755399441055744.0;
+  e = (from_bits(eo + to_bits(shifter)) - shifter) - 1024.0;
+}
+INFILLJOINT_INLINE double log_join(double m, double e, double inv_m_plus_1) noexcept {
+  const double s = (m - 1.0) * inv_m_plus_1, s2 = s * s;
+  double p = 1.0 / 21.0;
+  p = p * s2 + 1.0 / 19.0;
+  p = p * s2 + 1.0 / 17.0;
+  p = p * s2 + 1.0 / 15.0;
+  p = p * s2 + 1.0 / 13.0;
+  p = p * s2 + 1.0 / 11.0;
+  p = p * s2 + 1.0 / 9.0;
+  p = p * s2 + 1.0 / 7.0;
+  p = p * s2 + 1.0 / 5.0;
+  p = p * s2 + 1.0 / 3.0;
+  const double log_m = 2.0 * s + 2.0 * s * s2 * p;
+  constexpr double ln2_hi = 6.93147180369123816490e-01, ln2_lo = 1.90821492927058770002e-10;
+  return e * ln2_hi + (e * ln2_lo + log_m);
+}
+
 }  // namespace vmath
 
 namespace detail {
@@ -233,13 +261,14 @@ inline std::size_t explicit_chunk(const ExplicitConstants &c, std::size_t n, dou
                                   const double *__restrict opening, const double *__restrict dgamma,
                                   const double *__restrict du, int *__restrict status,
                                   double *__restrict t0, double *__restrict t1, double *__restrict t2,
-                                  double *__restrict t3, unsigned char *__restrict need) noexcept {
-  std::size_t count = 0;
+                                  double *__restrict t3, unsigned char *__restrict need,
+                                  std::size_t &zeros) noexcept {
+  std::size_t count = 0, nzero = 0;
   if (status) std::fill(status, status + n, 0);
   static const double no_opening[explicit_chunk_size] = {};
   if (!opening) opening = no_opening;
 #if defined(_OPENMP) || defined(INFILLJOINT_OPENMP_SIMD)
-#pragma omp simd reduction(+ : count)
+#pragma omp simd reduction(+ : count, nzero)
 #endif
   for (std::size_t i = 0; i < n; ++i) {
     const double ts = tau[i], s = sigma[i], dg = dgamma[i], dn = du[i];
@@ -249,21 +278,28 @@ inline std::size_t explicit_chunk(const ExplicitConstants &c, std::size_t n, dou
     const double n2 = g * g + dn * dn;
     const bool zero = (dg == 0.0) & (dn == 0.0);
     const double nrm = std::sqrt(n2);
-    // divisions are unconditional (a conditional one is not if-converted
-    // under -ftrapping-math); at a zero increment g = dn = 0 so the weights vanish
-    const double inv_n = 1.0 / (zero ? 1.0 : nrm);
-    const double g2 = g * g * inv_n, u2 = dn * dn * inv_n;
-    const double wpg = 0.5 * (g + g2), wmg = 0.5 * (g - g2), wpu = 0.5 * (dn + u2), wmu = 0.5 * (dn - u2);
     const bool s_ok = (s >= DBL_MIN) & (s <= DBL_MAX);
     const double s_safe = s_ok ? s : 1.0;  // keeps the evaluation finite; such contacts are rejected
-    const double inv_s = 1.0 / s_safe;
+    // One division for three reciprocals: 1/|d|, 1/sigma and the 1/(m+1) of
+    // log(sigma). Divisions are unconditional (a conditional one is not
+    // if-converted under -ftrapping-math); at a zero increment g = dn = 0 so
+    // the weights vanish. A product outside the normal range falls back.
+    const double n_safe = zero ? 1.0 : nrm;
+    double lm, le;
+    vmath::log_split(s_safe, lm, le);
+    const double ns = n_safe * s_safe, prod = ns * (lm + 1.0);
+    const bool prod_ok = (prod >= DBL_MIN) & (prod <= DBL_MAX);
+    const double r = 1.0 / (prod_ok ? prod : 1.0);
+    const double inv_n = r * s_safe * (lm + 1.0), inv_s = r * n_safe * (lm + 1.0), inv_m1 = r * ns;
+    const double g2 = g * g * inv_n, u2 = dn * dn * inv_n;
+    const double wpg = 0.5 * (g + g2), wmg = 0.5 * (g - g2), wpu = 0.5 * (dn + u2), wmu = 0.5 * (dn - u2);
     const double x0r = tp * inv_s;
     const double x0 = x0r < c.t ? x0r : c.t;
     const bool dil = x0 >= c.tc;
-    bool ok = s_ok & (tp >= 0.0) & (x0r < c.t) & (nrm <= DBL_MAX);
+    bool ok = s_ok & prod_ok & (tp >= 0.0) & (x0r < c.t) & (nrm <= DBL_MAX);
     if constexpr (Opts::opening) ok = ok & (opening[i] == 0.0);
     const double E0 = vmath::exp(-x0 * c.inv_t), L0 = vmath::exp(c.lb_over_t * x0);
-    const double K0 = vmath::exp(c.n_exp * vmath::log(s_safe));
+    const double K0 = vmath::exp(c.n_exp * vmath::log_join(lm, le, inv_m1));
     Eval e0;
     eval13(c, E0, L0, K0, dil, wpg, wmg, wpu, wmu, e0);
     // Euler end point: domain and switches checked without division
@@ -327,7 +363,9 @@ inline std::size_t explicit_chunk(const ExplicitConstants &c, std::size_t n, dou
     }
     need[i] = done ? 0 : 1;
     count += done ? 0 : 1;
+    nzero += zero ? 1 : 0;
   }
+  zeros = nzero;
   return count;
 }
 
@@ -393,7 +431,6 @@ Status explicit_batch(const Model &m, std::size_t n, const BatchArrays &a, doubl
   const std::ptrdiff_t chunks = static_cast<std::ptrdiff_t>((n + C - 1) / C);
   detail::FirstFailure first;
   std::size_t n_fallback = 0, n_skipped = 0;
-  const bool count_skipped = stats != nullptr;
   static_cast<void>(threads);
 #if defined(_OPENMP)
 #pragma omp parallel for schedule(static) num_threads(threads > 0 ? threads : 1) if (threads > 1) \
@@ -403,6 +440,7 @@ Status explicit_batch(const Model &m, std::size_t n, const BatchArrays &a, doubl
     const std::size_t i0 = static_cast<std::size_t>(ch) * C;
     const std::size_t len = std::min(C, n - i0);
     unsigned char need[C];
+    std::size_t zeros = 0;
     double *t[4] = {nullptr, nullptr, nullptr, nullptr};
     if constexpr (Opts::tangent)
       for (int k = 0; k < 4; ++k) t[k] = a.tangent[k] + i0;
@@ -410,10 +448,9 @@ Status explicit_batch(const Model &m, std::size_t n, const BatchArrays &a, doubl
     if constexpr (Opts::opening) op = a.opening ? a.opening + i0 : nullptr;
     const std::size_t rejected = detail::explicit_chunk<Opts>(
         c, len, a.tau + i0, a.sigma + i0, a.u + i0, a.gamma + i0, op, a.dgamma + i0, a.du + i0,
-        a.status ? a.status + i0 : nullptr, t[0], t[1], t[2], t[3], need);
+        a.status ? a.status + i0 : nullptr, t[0], t[1], t[2], t[3], need, zeros);
     n_fallback += rejected;
-    if (count_skipped)
-      for (std::size_t j = 0; j < len; ++j) n_skipped += (a.dgamma[i0 + j] == 0.0 && a.du[i0 + j] == 0.0) ? 1 : 0;
+    n_skipped += zeros;
     if (rejected == 0) continue;
     for (std::size_t j = 0; j < len; ++j) {
       if (!need[j]) continue;
@@ -475,14 +512,16 @@ Status explicit_batch(const Model &m, std::size_t n, State *states, const double
     const std::size_t len = std::min(C, n - i0);
     double tau[C], sigma[C], u[C], gamma[C], opening[C];
     unsigned char need[C];
+    std::size_t zeros = 0;
     State *s = states + i0;
     for (std::size_t j = 0; j < len; ++j) {
       tau[j] = s[j].tau; sigma[j] = s[j].sigma; u[j] = s[j].u; gamma[j] = s[j].gamma; opening[j] = s[j].opening;
     }
     const std::size_t rejected = detail::explicit_chunk<O>(c, len, tau, sigma, u, gamma, opening, dgamma + i0,
                                                            du + i0, status ? status + i0 : nullptr, nullptr,
-                                                           nullptr, nullptr, nullptr, need);
+                                                           nullptr, nullptr, nullptr, need, zeros);
     n_fallback += rejected;
+    n_skipped += zeros;
     for (std::size_t j = 0; j < len; ++j) {
       const std::size_t i = i0 + j;
       if (need[j]) {
@@ -495,7 +534,6 @@ Status explicit_batch(const Model &m, std::size_t n, State *states, const double
           first.offer(i, st);
         }
       } else if (dgamma[i] == 0.0 && du[i] == 0.0) {
-        ++n_skipped;
       } else {
         s[j].tau = tau[j]; s[j].sigma = sigma[j]; s[j].u = u[j]; s[j].gamma = gamma[j];
         s[j].flags = 0;
