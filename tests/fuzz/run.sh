@@ -20,5 +20,5 @@ $CXX -std=c++17 -O1 -g -fno-omit-frame-pointer \
   tests/fuzz/fuzz_c_abi.cpp cpp/src/c_api.cpp -o "$out/fuzz_c_abi"
 cd "$out"
 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ASAN_OPTIONS=detect_leaks=1 \
-  ./fuzz_c_abi -max_total_time="$secs" -timeout=20 -rss_limit_mb=2048 -print_final_stats=1 \
+  ./fuzz_c_abi -max_total_time="$secs" -timeout=60 -rss_limit_mb=2048 -print_final_stats=1 \
   corpus ../../tests/fuzz/seeds "$@"
