@@ -48,3 +48,20 @@ if(TRUE)
   # The UDEC/3DEC-style adapter (cpp/include/infilljoint/plugin.hpp) in a 3D host.
   add_test(NAME host_plugin_adapter COMMAND plugin_host)
 endif()
+
+# The same host against the installed Python package (find_package), when a
+# Python with infilljoint is around at configure time.
+find_program(IJ_PYTHON NAMES python3 python HINTS ${CMAKE_SOURCE_DIR}/.venv/bin NO_DEFAULT_PATH)
+if(NOT IJ_PYTHON)
+  find_program(IJ_PYTHON NAMES python3 python)
+endif()
+if(IJ_PYTHON)
+  execute_process(COMMAND ${IJ_PYTHON} -c "import infilljoint; print(infilljoint.get_cmake_dir())"
+    OUTPUT_VARIABLE IJ_INSTALLED_CMAKE_DIR OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _ij_rc)
+  if(_ij_rc EQUAL 0 AND IJ_INSTALLED_CMAKE_DIR)
+    set(_c ${CMAKE_CURRENT_BINARY_DIR}/consumer)
+    add_test(NAME host_find_package
+      COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/consumer -DBIN=${_c}
+        -DIJ_DIR=${IJ_INSTALLED_CMAKE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+  endif()
+endif()
