@@ -229,6 +229,29 @@ int main() {
     std::printf("    largest stiffnesses reported: kn %.4g Pa/m, ks %.4g Pa/m\n", kn, ks);
     check(kn >= 2.7 * 20e9 && ks >= 3.8e9, "stiffness for the time step at least that at sigma_ref (N_u^-, G_gamma0)");
   }
+  // --- the 3D C ABI underneath ------------------------------------------------------
+  {
+    ij_model *m = host::si_model();
+    ij_state3d a, c;
+    check(ij_state3d_init(m, &a, 3e5, 4e5, 1e6) == IJ_OK, "ij_state3d_init inside the cone");
+    check(ij_state3d_init(m, &c, 6e5, 0.0, 1e6) == IJ_E_STATE, "ij_state3d_init outside the cone: IJ_E_STATE");
+    check(ij_step3d(m, nullptr, 0, 0, 0, 1e-8) == IJ_E_NULL, "ij_step3d(NULL state): IJ_E_NULL");
+    c = a;
+    check(ij_step3d_cns(m, &c, 1e-5, 0.0, -1.0, 1e-8) == IJ_E_LEG && std::memcmp(&a, &c, sizeof a) == 0,
+          "ij_step3d_cns with K < 0 fails and leaves the state unchanged");
+    check(ij_step3d(m, &c, 1e-5, 0.0, std::nan(""), 1e-8) == IJ_E_NONFINITE, "NaN increment: IJ_E_NONFINITE");
+    std::vector<ij_state3d> v(5, a), w(5, a);
+    const double g1[5] = {1e-5, -2e-5, 0, 3e-6, 1e-4}, g2[5] = {0, 1e-5, -1e-5, 3e-6, -1e-4}, dn[5] = {0, 1e-6, -1e-6, 0, 2e-6};
+    int st[5];
+    check(ij_step3d_batch(m, 5, v.data(), g1, g2, dn, 1e-8, st) == IJ_OK, "ij_step3d_batch");
+    bool same = true;
+    for (int i = 0; i < 5; ++i) {
+      ij_step3d(m, &w[i], g1[i], g2[i], dn[i], 1e-8);
+      same = same && std::memcmp(&v[i], &w[i], sizeof v[i]) == 0 && st[i] == IJ_OK;
+    }
+    check(same, "ij_step3d_batch equals ij_step3d per contact");
+    ij_model_destroy(m);
+  }
   std::printf("%s\n", failures ? "FAILED" : "all plugin checks passed");
   return failures ? 1 : 0;
 }
