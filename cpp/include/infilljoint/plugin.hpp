@@ -197,7 +197,7 @@ class InfilledJointModel {
       rc = ij_step3d(model_, &j, d1, d2, -s.normal_disp_inc, tol_);
       if (rc != IJ_OK) return s.status = rc;
     } else {
-      j.flags = j.opening > 0.0 ? IJ_FLAG_OPEN : 0u;  // no increment: no slip in this call
+      j.flags = j.opening > 0.0 ? static_cast<std::uint32_t>(IJ_FLAG_OPEN) : 0u;  // no increment: no slip in this call
     }
 
     const double Fn = j.sigma * A;
