@@ -1,9 +1,10 @@
 # Benchmarks (not part of the test suite): python bench/run.py builds and runs
-# them. Flags: -O3 -march=native and -fno-math-errno (so that sqrt vectorizes;
+# them. Flags: -O3 -march=native, -fno-math-errno (so that sqrt vectorizes)
+# and -fno-trapping-math (so that the selects are if-converted on AVX2;
 # not -ffast-math: NaN checks stay), OpenMP for the simd loops and threads.
 include(CheckCXXCompilerFlag)
 find_package(OpenMP COMPONENTS CXX)
-set(IJ_BENCH_FLAGS -O3 -fno-math-errno)
+set(IJ_BENCH_FLAGS -O3 -fno-math-errno -fno-trapping-math)
 check_cxx_compiler_flag(-march=native IJ_HAS_MARCH_NATIVE)
 if(IJ_HAS_MARCH_NATIVE)
   list(APPEND IJ_BENCH_FLAGS -march=native)

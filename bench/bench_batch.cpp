@@ -66,6 +66,7 @@ struct Result {
   std::string name;
   double median_ns, min_ns;
   double fallback_fraction;
+  double floor_ratio;  // median over rounds of time / floor time of the same round
 };
 
 // The kernels are timed round-robin (one repetition of each per round) so
@@ -94,10 +95,16 @@ std::vector<Result> time_all(std::vector<Kernel> &ks, Contacts &work, const Cont
       k.fb = k.run();
       k.t.push_back((now() - t0) / n * 1e9 * k.scale);
     }
+  // ks[0] is the bandwidth floor: the per-round ratio to it is insensitive
+  // to the load of a shared machine
   std::vector<Result> out;
+  const std::vector<double> floor_t = ks.front().t;
   for (Kernel &k : ks) {
+    std::vector<double> ratio;
+    for (std::size_t r = 0; r < k.t.size(); ++r) ratio.push_back(k.t[r] / floor_t[r]);
+    std::sort(ratio.begin(), ratio.end());
     std::sort(k.t.begin(), k.t.end());
-    out.push_back({k.name, k.t[k.t.size() / 2], k.t.front(), k.fb});
+    out.push_back({k.name, k.t[k.t.size() / 2], k.t.front(), k.fb, ratio[ratio.size() / 2]});
   }
   return out;
 }
@@ -197,13 +204,13 @@ int main(int argc, char **argv) {
 
   std::printf("batch update, n = %zu contacts, increments %.1e..%.1e mm, tol = %.0e, %d rounds\n", n, mag / 10,
               mag, tol, reps);
-  std::printf("%-58s %10s %10s %9s %9s\n", "kernel", "median ns", "min ns", "M upd/s", "fallback");
+  std::printf("%-58s %10s %10s %9s %9s %8s\n", "kernel", "median ns", "min ns", "M upd/s", "fallback", "x floor");
   for (const Result &r : res)
-    std::printf("%-58s %10.2f %10.2f %9.1f %8.4f%%\n", r.name.c_str(), r.median_ns, r.min_ns, 1e3 / r.median_ns,
-                100.0 * r.fallback_fraction);
+    std::printf("%-58s %10.2f %10.2f %9.1f %8.4f%% %8.2f\n", r.name.c_str(), r.median_ns, r.min_ns, 1e3 / r.median_ns,
+                100.0 * r.fallback_fraction, r.floor_ratio);
   for (const Result &r : res)
     std::printf("JSON {\"bench\": \"batch\", \"name\": \"%s\", \"median_ns\": %.4f, \"min_ns\": %.4f, "
-                "\"fallback\": %.7f, \"n\": %zu, \"increment\": %g, \"tol\": %g}\n",
-                r.name.c_str(), r.median_ns, r.min_ns, r.fallback_fraction, n, mag, tol);
+                "\"fallback\": %.7f, \"floor_ratio\": %.4f, \"n\": %zu, \"increment\": %g, \"tol\": %g}\n",
+                r.name.c_str(), r.median_ns, r.min_ns, r.fallback_fraction, r.floor_ratio, n, mag, tol);
   return 0;
 }

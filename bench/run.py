@@ -198,9 +198,10 @@ def main():
     summary = [
         ("error-controlled explicit batch update (M updates/s)", f">= {TARGETS['error_controlled_mups']:.0f}",
          f"{mups(ec['median_ns']):.1f} (median, {ec['median_ns']:.2f} ns; best round {mups(ec['min_ns']):.1f}); "
-         f"fallback {100 * ec['fallback']:.4f} %"),
+         f"{ec.get('floor_ratio', float('nan')):.2f}x the floor of the same round; fallback {100 * ec['fallback']:.4f} %"),
         ("single-evaluation mode (M updates/s)", f">= {TARGETS['single_eval_mups']:.0f}",
-         f"{mups(se['median_ns']):.1f} (median, {se['median_ns']:.2f} ns; best round {mups(se['min_ns']):.1f})"),
+         f"{mups(se['median_ns']):.1f} (median, {se['median_ns']:.2f} ns; best round {mups(se['min_ns']):.1f}); "
+         f"{se.get('floor_ratio', float('nan')):.2f}x the floor of the same round"),
         ("memory-bandwidth floor, same arrays (M updates/s)", "limit",
          f"{mups(floor['median_ns']):.1f} (median, {floor['median_ns']:.2f} ns; best {mups(floor['min_ns']):.1f})"),
         ("ratio to plain vectorized NumPy, error-controlled", f">= {TARGETS['numpy_ratio']:.0f}x",
@@ -249,14 +250,18 @@ def write_md(path, mach, summary, batch, sweep, npb, cnl, wp, refs, args):
     L.append("`explicit_batch<BatchOptions<ErrorEstimate, Substepping, Tangent, Opening>>` "
              "(cpp/include/infilljoint/explicit.hpp); `step_batch` and `ij_step_batch` use the default "
              "options. Fallback = contacts handed to the scalar `step` (or refused without substepping).\n")
-    L.append("| kernel | median ns/update | best round ns | M updates/s (median) | fallback |\n|---|---|---|---|---|")
+    L.append("| kernel | median ns/update | best round ns | M updates/s (median) | x floor (same round) | fallback |\n"
+             "|---|---|---|---|---|---|")
     for r in batch:
         L.append(f"| {r['name']} | {r['median_ns']:.2f} | {r['min_ns']:.2f} | {1e3 / r['median_ns']:.1f} | "
-                 f"{100 * r['fallback']:.4f} % |")
+                 f"{r.get('floor_ratio', float('nan')):.2f} | {100 * r['fallback']:.4f} % |")
     L.append(f"| NumPy, same explicit update, error-controlled | {npb[True][0] * 1e9:.1f} | | "
-             f"{1e-6 / npb[True][0]:.1f} | {100 * npb[True][1]:.4f} % (flagged) |")
+             f"{1e-6 / npb[True][0]:.1f} | | {100 * npb[True][1]:.4f} % (flagged) |")
     L.append(f"| NumPy, same explicit update, single evaluation | {npb[False][0] * 1e9:.1f} | | "
-             f"{1e-6 / npb[False][0]:.1f} | {100 * npb[False][1]:.4f} % (flagged) |")
+             f"{1e-6 / npb[False][0]:.1f} | | {100 * npb[False][1]:.4f} % (flagged) |")
+    L.append("\n'x floor' is the median over rounds of the kernel's time divided by the copy-and-add floor "
+             "timed in the same round: it does not depend on how loaded the machine was during the run. "
+             "'best round' is the fastest of the rounds (the least disturbed).\n")
     L.append("\nIncrement size against the fallback fraction (default kernel, n/4 contacts, 3 rounds):\n")
     L.append("| largest increment (mm) | kernel | median ns/update | fallback |\n|---|---|---|---|")
     for r in sweep:
@@ -310,9 +315,13 @@ NOTES = """
   (sigma/sigma_ref)^n) through short series in the change of x and sigma,
   so it costs a third of the first. The kernel vectorizes (own polynomial
   exp/log; no -ffast-math: every NaN fails a comparison and goes to the
-  scalar path, which returns its documented code). Vectorization needs
-  `-fno-math-errno` and an OpenMP simd loop (`-fopenmp`, or `-fopenmp-simd
-  -DINFILLJOINT_OPENMP_SIMD`).
+  scalar path, which returns its documented code). Vectorization needs an
+  OpenMP simd loop (`-fopenmp`, or `-fopenmp-simd -DINFILLJOINT_OPENMP_SIMD`),
+  `-fno-math-errno`, and AVX-512 or AVX2 with `-fno-trapping-math` (neither
+  flag changes NaN/inf semantics). Measured on this machine with AVX2 + FMA
+  instead of AVX-512 the error-controlled kernel takes about 1.5x the time;
+  with the x86-64 baseline (SSE2, as the C ABI library and the Python module
+  are built by default) it does not vectorize and takes ~8x.
 - **Single evaluation** (`BatchOptions<false>`): the Euler step with the same
   domain and switch checks, no estimate (hosts that choose it own the error:
   see the work-precision plot - first order, and stuck at the virgin state

@@ -10,10 +10,15 @@
 // No -ffast-math is needed or wanted: the kernel uses its own polynomial
 // exp/log (below) so that it vectorizes without libmvec, and every NaN or
 // infinity fails a comparison and goes to the scalar path, which returns its
-// documented code. Vectorization of std::sqrt needs -fno-math-errno (GCC,
-// clang), and GCC if-converts the kernel loop only as an OpenMP simd loop:
-// compile with -fopenmp, or -fopenmp-simd -DINFILLJOINT_OPENMP_SIMD (no
-// runtime). Without them the loop still works, slower.
+// documented code. To vectorize (GCC 12; check with -fopt-info-vec):
+//   - an OpenMP simd loop: -fopenmp, or -fopenmp-simd -DINFILLJOINT_OPENMP_SIMD
+//     (no runtime);
+//   - -fno-math-errno (std::sqrt without the errno branch);
+//   - AVX-512 (-march=native here), or AVX2 with -fno-trapping-math (the
+//     selects then become blends; without it GCC keeps branches around
+//     floating-point ops it may not speculate). Neither changes NaN/inf
+//     semantics. Plain SSE2 (the x86-64 baseline) does not vectorize it.
+// Without them the loop still works, 5-10x slower.
 #pragma once
 
 #include <algorithm>
@@ -28,7 +33,9 @@
 #if defined(__GNUC__) || defined(__clang__)
 #define INFILLJOINT_INLINE inline __attribute__((always_inline))
 #define INFILLJOINT_LAMBDA_INLINE __attribute__((always_inline))
+#define INFILLJOINT_NOINLINE __attribute__((noinline))
 #else
+#define INFILLJOINT_NOINLINE
 #define INFILLJOINT_INLINE inline
 #define INFILLJOINT_LAMBDA_INLINE
 #endif
@@ -247,16 +254,18 @@ INFILLJOINT_INLINE void eval13(const ExplicitConstants &c, double E, double L, d
 }
 
 // The explicit step of one chunk (n <= chunk): writes accepted results in
-// place, need[i] = 1 for the contacts left to the scalar path. Returns how
-// many need it. All stores are unconditional selects and all conditions are
+// place, need[i] = 1 for the contacts left to the scalar path (2: zero
+// increment, 0: done). Returns how many need it. All stores are unconditional selects and all conditions are
 // evaluated without short-circuit, so that the loop vectorizes.
 //
 // Heun's end-point evaluation reuses the start's transcendentals: with
 // x1 = x0 + dx and sigma1 = sigma0 (1 + y), exp(-x1/t) = exp(-x0/t) exp(-dx/t)
 // and (sigma1)^n = sigma0^n (1+y)^n by short series, valid (and required:
 // otherwise the contact falls back) for |dx/t| ln(base) <= 1/8, |y| <= 1/16.
+// (Kept out of line: inlined into its caller, GCC no longer if-converts the
+// loop for AVX2 and SSE; one call per 256 contacts costs nothing.)
 template <class Opts>
-inline std::size_t explicit_chunk(const ExplicitConstants &c, std::size_t n, double *__restrict tau,
+INFILLJOINT_NOINLINE std::size_t explicit_chunk(const ExplicitConstants &c, std::size_t n, double *__restrict tau,
                                   double *__restrict sigma, double *__restrict u, double *__restrict gamma,
                                   const double *__restrict opening, const double *__restrict dgamma,
                                   const double *__restrict du, int *__restrict status,
@@ -268,7 +277,7 @@ inline std::size_t explicit_chunk(const ExplicitConstants &c, std::size_t n, dou
   static const double no_opening[explicit_chunk_size] = {};
   if (!opening) opening = no_opening;
 #if defined(_OPENMP) || defined(INFILLJOINT_OPENMP_SIMD)
-#pragma omp simd reduction(+ : count, nzero)
+#pragma omp simd
 #endif
   for (std::size_t i = 0; i < n; ++i) {
     const double ts = tau[i], s = sigma[i], dg = dgamma[i], dn = du[i];
@@ -352,7 +361,6 @@ inline std::size_t explicit_chunk(const ExplicitConstants &c, std::size_t n, dou
     }
     const double un = u[i] + dn, gn = gamma[i] + dg;
     ok = ok & (std::fabs(un) <= DBL_MAX) & (std::fabs(gn) <= DBL_MAX) & (std::fabs(tpn) <= DBL_MAX);
-    const bool done = ok | zero;
     tau[i] = ok ? o * tpn : ts;
     sigma[i] = ok ? sn : s;
     u[i] = ok ? un : u[i];
@@ -361,9 +369,13 @@ inline std::size_t explicit_chunk(const ExplicitConstants &c, std::size_t n, dou
       // physical frame: dtau = o dtau', dg' = o dg
       t0[i] = J00; t1[i] = o * J01; t2[i] = o * J10; t3[i] = J11;
     }
-    need[i] = done ? 0 : 1;
-    count += done ? 0 : 1;
-    nzero += zero ? 1 : 0;
+    // flags only: reductions inside the simd loop keep GCC from vectorizing
+    // it without AVX-512; they are counted below
+    need[i] = zero ? 2 : (ok ? 0 : 1);  // 0 done, 1 to the scalar path, 2 zero increment
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    count += need[i] == 1 ? 1 : 0;
+    nzero += need[i] == 2 ? 1 : 0;
   }
   zeros = nzero;
   return count;
@@ -453,7 +465,7 @@ Status explicit_batch(const Model &m, std::size_t n, const BatchArrays &a, doubl
     n_skipped += zeros;
     if (rejected == 0) continue;
     for (std::size_t j = 0; j < len; ++j) {
-      if (!need[j]) continue;
+      if (need[j] != 1) continue;
       const std::size_t i = i0 + j;
       State s;
       s.tau = a.tau[i]; s.sigma = a.sigma[i]; s.u = a.u[i]; s.gamma = a.gamma[i];
@@ -524,7 +536,7 @@ Status explicit_batch(const Model &m, std::size_t n, State *states, const double
     n_skipped += zeros;
     for (std::size_t j = 0; j < len; ++j) {
       const std::size_t i = i0 + j;
-      if (need[j]) {
+      if (need[j] == 1) {
         const Status st = detail::fallback_one<O, Fallback>(m, s[j], dgamma[i], du[i], tol);
         if (status) status[i] = static_cast<int>(st);
         if (st != Status::ok) {
@@ -533,7 +545,8 @@ Status explicit_batch(const Model &m, std::size_t n, State *states, const double
 #endif
           first.offer(i, st);
         }
-      } else if (dgamma[i] == 0.0 && du[i] == 0.0) {
+      } else if (need[j] == 2) {
+        // zero increment: skipped
       } else {
         s[j].tau = tau[j]; s[j].sigma = sigma[j]; s[j].u = u[j]; s[j].gamma = gamma[j];
         s[j].flags = 0;
