@@ -257,12 +257,24 @@ def run_liggghts(exe, driver: Path, workdir: Path, np_procs: int, label: str,
                  progress=None, quiet=False):
     screen = workdir / f"{driver.stem}.screen"
     log = workdir / f"{driver.stem}.log"
+    for stale in (screen, log):         # progress must not read an old screen
+        stale.unlink(missing_ok=True)
     cmd = [exe, "-in", driver.name, "-log", log.name, "-screen", screen.name]
     if np_procs > 1:
         mpirun = shutil.which("mpirun") or shutil.which("mpiexec")
         if not mpirun:
             raise LiggghtsError("mpirun not found (apt-get install openmpi-bin)")
-        cmd = [mpirun, "--oversubscribe", "-np", str(np_procs)] + cmd
+        extra = []
+        try:
+            ver = subprocess.run([mpirun, "--version"], capture_output=True,
+                                 text=True, timeout=30).stdout
+        except Exception:                   # noqa: BLE001
+            ver = ""
+        if "Open MPI" in ver or "OpenRTE" in ver:
+            extra = ["--oversubscribe"]
+            if hasattr(os, "geteuid") and os.geteuid() == 0:
+                extra.append("--allow-run-as-root")   # containers, CI
+        cmd = [mpirun] + extra + ["-np", str(np_procs)] + cmd
     t0 = time.time()
     proc = subprocess.Popen(cmd, cwd=workdir, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)
@@ -506,21 +518,41 @@ def write_branch_driver(cfg, dv, branch: Branch, work: Path, common: dict,
 # --------------------------------------------------------------------------
 # results
 # --------------------------------------------------------------------------
-def read_raw(path: Path):
-    """Rows (gamma, u, tau, sigma) in SI; averaged rows use the averages."""
-    rows = []
-    extra = []
+def read_raw(path: Path, block: int = 10):
+    """Rows (gamma, u, tau, sigma) in SI and the servo target per row.
+
+    The raw file holds the instantaneous start row (4 columns), samples every
+    nout/10 steps (5 columns: ..., sigma_target) and the end row (4 columns).
+    Samples are averaged by blocks of ``block`` (one row per nout steps): the
+    forces on the plate fluctuate, the block mean is the quasi-static value."""
+    start, end, samples = None, None, []
     for line in path.read_text().splitlines():
         a = line.split()
         if not a or a[0].startswith("#"):
             continue
         vals = [float(x) for x in a]
-        if len(vals) >= 8:
-            rows.append(vals[4:8])
-            extra.append(vals[8] if len(vals) > 8 else math.nan)
+        if len(vals) == 4:
+            if start is None:
+                start = vals
+            else:
+                end = vals
         else:
-            rows.append(vals[:4])
-            extra.append(math.nan)
+            samples.append(vals[:5])
+    rows, extra = [], []
+    if start is not None:
+        rows.append(start)
+        extra.append(math.nan)
+    S = np.array(samples) if samples else np.zeros((0, 5))
+    for k in range(0, len(S), block):
+        blk = S[k:k + block]
+        if len(blk) < max(2, block // 2) and k > 0:
+            break                      # short tail: the end row follows
+        mean = blk.mean(axis=0)
+        rows.append(mean[:4].tolist())
+        extra.append(float(mean[4]))
+    if end is not None:
+        rows.append(end)
+        extra.append(math.nan)
     return np.array(rows), np.array(extra)
 
 
@@ -562,7 +594,7 @@ def collect(branches, work: Path, out: Path, lam: float = 1.0):
         with open(out / f"{name}.csv", "w") as f:
             f.write(CSV_HEADER + "\n")
             for r in conv:
-                f.write(",".join(f"{x:.6g}" for x in r) + "\n")
+                f.write(",".join(f"{x + 0.0:.6g}" for x in r) + "\n")
         leg0 = info["legs"][0]
         entry = {"file": f"{name}.csv", "kind": leg0.kind,
                  "sigma0_MPa": round(float(conv[0, 3]), 6),
@@ -839,8 +871,11 @@ def run_all(cfg: Config, out: Path, np_procs=1, jobs=1, keep_work=False,
     dv = derived(cfg)
     print(f"infilljoint dem: LIGGGHTS {version} ({exe}); {cfg.n_particles} particles, "
           f"seed {cfg.seed}, dt {dv['dt']:.3g} s; output {out}", flush=True)
+    t_files = (work / "props.in").stat().st_mtime if (resume and (work / "props.in").exists()) else None
     smp = generate_sample(cfg, work / "sample.data")
     write_props(cfg, work)
+    if t_files is not None:
+        os.utime(work / "props.in", (t_files, t_files))
     common = {"props_file": "props.in", "fric_file": "fric.in",
               "dem_dir": str(deck), "dt": dv["dt"], "skin": dv["skin"],
               "thermo_every": cfg.thermo_every}
@@ -873,6 +908,20 @@ def run_all(cfg: Config, out: Path, np_procs=1, jobs=1, keep_work=False,
     for drv, label in ((prep, "prepare"), (plates, "plates")):
         if label == "prepare" and resume and (work / "released.restart").exists():
             print("[prepare] reusing released.restart", flush=True)
+            scr = work / "prepare_driver.screen"
+            if scr.exists() and (work / "props.in").exists():
+                # wall time of the earlier run, from file times
+                t_prep += scr.stat().st_mtime - (work / "props.in").stat().st_mtime
+            continue
+        if label == "plates" and resume and (work / "virgin.restart").exists() \
+                and (work / "plates_driver.screen").exists() \
+                and "STATE " in (work / "plates_driver.screen").read_text(errors="replace"):
+            print("[plates] reusing virgin.restart", flush=True)
+            try:
+                t_prep += ((work / "plates_driver.screen").stat().st_mtime
+                           - (work / "prepare_driver.screen").stat().st_mtime)
+            except OSError:
+                pass
             continue
         job = run_liggghts(exe, drv, work, np_procs, label, quiet=quiet)
         while (wt := job.poll()) is None:
