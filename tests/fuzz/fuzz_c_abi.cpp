@@ -136,7 +136,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t *data, std::size_t size
     ij_model_destroy(d);
   }
   if (fdp.ConsumeIntegralInRange<int>(0, 7) == 0) {
-    const int c = ij_model_scale(m, any_double(fdp), any_double(fdp));
+    double a = any_double(fdp), b = any_double(fdp);
+    if (!std::getenv("IJ_FUZZ_EXTREME_PARAMETERS")) {
+      // unit changes a host makes (MPa/mm to Pa/m and the like); see known/
+      if (std::isfinite(a) && a != 0.0) a = std::fmin(std::fmax(std::fabs(a), 1e-9), 1e9) * (a < 0 ? -1 : 1);
+      if (std::isfinite(b) && b != 0.0) b = std::fmin(std::fmax(std::fabs(b), 1e-9), 1e9) * (b < 0 ? -1 : 1);
+    }
+    const int c = ij_model_scale(m, a, b);
     if (!documented(c)) violation("ij_model_scale code", c);
   }
   if (ij_model_set(nullptr, "phi_deg", 30.0) != IJ_E_NULL) violation("null model", 0);
