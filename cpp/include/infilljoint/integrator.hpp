@@ -537,7 +537,13 @@ class Segment {
         z(0) = m_.t * sigma();
         mode_ = stays_on_line(local(z)) ? Mode::line : Mode::dilatant;
         break;
-      case ev_leave_line: mode_ = Mode::dilatant; break;
+      case ev_leave_line:
+        // Leave from exactly on the line: a point outside by rounding made
+        // ev_line read g0 < 0 and be skipped from then on, so the state
+        // drifted outside the Mohr-Coulomb line unchecked (x = 2.4 > 0.61).
+        z(0) = m_.t * sigma();
+        mode_ = Mode::dilatant;
+        break;
       case ev_slide_to_c: mode_ = Mode::contractant; break;
       case ev_slide_to_d: mode_ = Mode::dilatant; break;
       case ev_flip:
@@ -642,6 +648,9 @@ Status advance(const Model &m, State &s, const Control &ctl, const StepOptions &
   w.flags = (w.flags & flag_sliding) | (w.opening > 0.0 ? flag_open : 0u);
   if (w.opening > 0.0 || w.sigma == 0.0) w.flags &= ~flag_sliding;
   if (!std::isfinite(w.tau) || !std::isfinite(w.sigma) || !std::isfinite(w.u)) return Status::too_many_substeps;
+  // Safety net: never hand back a state outside the Mohr-Coulomb line (a
+  // missed switch would); report a failure and keep the state instead.
+  if (check_state(m, w) != Status::ok) return Status::too_many_substeps;
   s = w;
   if (stats) *stats += local_stats;
   if (consumed_out) *consumed_out = 1.0 - rem;
