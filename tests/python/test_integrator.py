@@ -463,3 +463,47 @@ def test_step_splitting_slow_report():
 @pytest.mark.parametrize("seed", range(8, 40))
 def test_domain_on_long_random_paths_slow(seed):
     test_domain_on_long_random_paths(seed)
+
+
+def random_parameters(rng):
+    kw = dict(phi_deg=rng.uniform(15, 45))
+    kw["phi_c_deg"] = float(rng.choice([0.0, rng.uniform(0, kw["phi_deg"] - 1)]))
+    for k in ("N_gamma0", "N_gamma_dil", "G_gamma0", "G_gammaf", "N_u0", "N_uf", "G_u_max_plus", "G_u_max_minus"):
+        kw[k] = 10 ** rng.uniform(-0.5, 1.5)
+    kw["dilatancy_unload_ratio"] = 10 ** rng.uniform(-0.5, 0.7)
+    kw["normal_unload_ratio"] = 10 ** rng.uniform(0, 0.7)
+    return ij.Parameters(**kw)
+
+
+_random_param_counts = {"steps": 0, "budget_failures": 0}
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_domain_with_random_parameters(seed):
+    """Any valid parameter set (phi_c = 0 included): every step either ends
+    admissible or fails with RuntimeError and leaves the state unchanged.
+    (Before the fix of ev_leave_line, 17 of 400 such paths left the line.)"""
+    rng = np.random.default_rng(1000 + seed)
+    p = random_parameters(rng)
+    t = p.tan_phi
+    j = ij.Joint(p, sigma=rng.uniform(0, 5))
+    for _ in range(150):
+        if j.is_open and rng.uniform() < 0.5:
+            dg, du = rng.uniform(-0.1, 0.1), j.opening * rng.choice([1.0, 2.0])
+        else:
+            mag = 10 ** rng.uniform(-6, 0)
+            ang = rng.uniform(0, 2 * math.pi)
+            dg, du = mag * math.cos(ang), 0.2 * mag * math.sin(ang)
+        before = (j.tau, j.sigma, j.u, j.gamma, j.opening)
+        _random_param_counts["steps"] += 1
+        try:
+            j.step(dg, du, 1e-8)
+        except RuntimeError:
+            _random_param_counts["budget_failures"] += 1
+            assert (j.tau, j.sigma, j.u, j.gamma, j.opening) == before
+            continue
+        assert j.sigma >= 0 and abs(j.tau) <= j.sigma * t * (1 + 1e-12) and math.isfinite(j.tau)
+
+
+def test_domain_with_random_parameters_report():
+    print("random parameter sets:", _random_param_counts)
