@@ -160,13 +160,14 @@ def main():
     ap.add_argument("--n", type=int, default=1_000_000)
     ap.add_argument("--increment", type=float, default=1e-5, help="largest increment (mm); sizes span a decade below")
     ap.add_argument("--tol", type=float, default=1e-6)
+    ap.add_argument("--rounds", type=int, default=0, help="rounds of the batch benchmark (default 15, quick 5)")
     args = ap.parse_args()
     build_dir = Path(args.build_dir)
     out = Path(args.out)
     if not args.no_build:
         build(build_dir)
     load0 = os.getloadavg()
-    rounds = 5 if args.quick else 15
+    rounds = args.rounds or (5 if args.quick else 15)
     bexe = str(build_dir / "bench" / "bench_batch")
     batch, _ = run_json([bexe, str(args.n), str(rounds), str(args.increment), str(args.tol)])
     # sweep of the increment size: fallback fraction and time of the default kernel
