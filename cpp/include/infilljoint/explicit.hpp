@@ -185,7 +185,7 @@ constexpr std::size_t explicit_chunk_size = 256;
 
 // Constants of the kernel, hoisted out of the loops.
 struct ExplicitConstants {
-  static constexpr int binomial_terms = 13;  // (1+y)^n to y^12, |y| <= 1/16
+  static constexpr int binomial_terms = 9;  // (1+y)^n to y^8, |y| <= 1/32
   double t, tc, inv_t, lb_over_t, inv_f_norm;
   double N_a, N_b;                  // N(x) = N_a - N_b exp(ln(base) x / t)
   double n_exp, inv_sigma_ref_n;
@@ -209,11 +209,12 @@ struct ExplicitConstants {
   }
 };
 
-// exp(z) for |z| <= 1/8 by its Taylor polynomial of degree 10 (error < 3e-18).
+// The end-point series below are short: their relative error (< 3e-14)
+// multiplies only the change of the moduli along an explicit-size increment,
+// so it enters the result as ~1e-14 |dsigma|, far below any tolerance.
+// exp(z) for |z| <= 1/8 by its Taylor polynomial of degree 8 (error < 2.1e-14).
 INFILLJOINT_INLINE double exp_small(double z) noexcept {
-  double p = 1.0 / 3628800.0;
-  p = p * z + 1.0 / 362880.0;
-  p = p * z + 1.0 / 40320.0;
+  double p = 1.0 / 40320.0;
   p = p * z + 1.0 / 5040.0;
   p = p * z + 1.0 / 720.0;
   p = p * z + 1.0 / 120.0;
@@ -223,11 +224,19 @@ INFILLJOINT_INLINE double exp_small(double z) noexcept {
   p = p * z + 1.0;
   return p * z + 1.0;
 }
-// (1 + y)^n for |y| <= 1/16 by the binomial series (error < 3e-16).
+// (1 + y)^n for |y| <= 1/32 by the binomial series to y^8 (error < 3e-14).
 INFILLJOINT_INLINE double pow1p_small(const ExplicitConstants &c, double y) noexcept {
   double p = c.binom[ExplicitConstants::binomial_terms - 1];
   for (int k = ExplicitConstants::binomial_terms - 2; k >= 0; --k) p = p * y + c.binom[k];
   return p;
+}
+// 1 / (1 + y) for |y| <= 1/32 to y^8 (error < 3e-14).
+INFILLJOINT_INLINE double inv1p_small(double y) noexcept {
+  double p = 1.0 - y;
+  const double y2 = y * y, y4 = y2 * y2;
+  p = p * (1.0 + y2);
+  p = p * (1.0 + y4);
+  return p + y4 * y4;
 }
 
 // Eq. 13 in the oriented frame, from E = exp(-x/t), L = exp(ln(base) x/t),
@@ -261,7 +270,7 @@ INFILLJOINT_INLINE void eval13(const ExplicitConstants &c, double E, double L, d
 // Heun's end-point evaluation reuses the start's transcendentals: with
 // x1 = x0 + dx and sigma1 = sigma0 (1 + y), exp(-x1/t) = exp(-x0/t) exp(-dx/t)
 // and (sigma1)^n = sigma0^n (1+y)^n by short series, valid (and required:
-// otherwise the contact falls back) for |dx/t| ln(base) <= 1/8, |y| <= 1/16.
+// otherwise the contact falls back) for |dx/t| ln(base) <= 1/8, |y| <= 1/32.
 // (Kept out of line: inlined into its caller, GCC no longer if-converts the
 // loop for AVX2 and SSE; one call per 256 contacts costs nothing.)
 template <class Opts>
@@ -333,12 +342,13 @@ INFILLJOINT_NOINLINE std::size_t explicit_chunk(const ExplicitConstants &c, std:
     };
     if constexpr (Opts::error_estimate) {
       const double y = e0.dsigma * inv_s;  // sigma1 = sigma0 (1 + y)
-      const double s1_safe = ((s1 >= DBL_MIN) & (s1 <= DBL_MAX)) ? s1 : 1.0;
-      const double dx = tp1 / s1_safe - x0;
+      const bool y_ok = std::fabs(y) <= 0.03125;
+      const double yc = y_ok ? y : 0.0;
+      // x1 - x0 = (tp1 - x0 sigma1) / sigma1, without a division
+      const double dx = (tp1 - x0 * s1) * inv_s * inv1p_small(yc);
       const double z = dx * c.inv_t, zl = c.lb_over_t * dx;
-      ok = ok & (std::fabs(y) <= 0.0625) & (std::fabs(z) <= 0.125) & (std::fabs(zl) <= 0.125);
+      ok = ok & y_ok & (std::fabs(z) <= 0.125) & (std::fabs(zl) <= 0.125);
       const double zc = std::fabs(z) <= 0.125 ? z : 0.0, zlc = std::fabs(zl) <= 0.125 ? zl : 0.0;
-      const double yc = std::fabs(y) <= 0.0625 ? y : 0.0;
       const double E1 = E0 * exp_small(-zc), L1 = L0 * exp_small(zlc), K1 = K0 * pow1p_small(c, yc);
       Eval e1;
       eval13(c, E1, L1, K1, dil, wpg, wmg, wpu, wmu, e1);
