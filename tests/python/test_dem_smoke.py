@@ -57,7 +57,9 @@ def read_csv(path):
 
 def test_import_without_core():
     assert callable(dem.main)
-    assert "infilljoint._core" not in sys.modules or True
+    # the subpackage itself never imports the compiled core
+    src = (ROOT / "python" / "infilljoint" / "dem" / "runner.py").read_text()
+    assert "_core" not in src
 
 
 def test_plan_and_matrices():
@@ -131,7 +133,9 @@ def test_smoke_physics(smoke_out):
 
 @pytest.mark.dem_full
 @needs_liggghts
-def test_full_run(tmp_path):
+def test_full_run(tmp_path, request):
+    if "dem_full" not in (request.config.getoption("-m") or ""):
+        pytest.skip("full DEM run (about an hour): select it with -m dem_full")
     out = tmp_path / "dem_full"
     rc = dem.main(["run", "--out", str(out), "--jobs", "2", "--quiet"])
     assert rc == 0
