@@ -509,6 +509,7 @@ def test_domain_with_random_parameters_report():
     print("random parameter sets:", _random_param_counts)
 
 
+@pytest.mark.slow  # spends the whole substep budget (~7 s)
 @pytest.mark.xfail(strict=True, raises=RuntimeError,
                    reason="known: grazing of the Mohr-Coulomb line at small sigma (interior flow tangent to "
                           "it) makes the integrator chatter line <-> interior until the substep budget is "
