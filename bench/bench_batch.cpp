@@ -67,6 +67,8 @@ struct Result {
   double median_ns, min_ns;
   double fallback_fraction;
   double floor_ratio;  // median over rounds of time / floor time of the same round
+  double quiet_ns;     // median over the quiet rounds (floor within 25 % of its best)
+  int quiet_rounds;
 };
 
 // The kernels are timed round-robin (one repetition of each per round) so
@@ -103,8 +105,14 @@ std::vector<Result> time_all(std::vector<Kernel> &ks, Contacts &work, const Cont
     std::vector<double> ratio;
     for (std::size_t r = 0; r < k.t.size(); ++r) ratio.push_back(k.t[r] / floor_t[r]);
     std::sort(ratio.begin(), ratio.end());
+    const double fmin = *std::min_element(floor_t.begin(), floor_t.end());
+    std::vector<double> quiet;
+    for (std::size_t r = 0; r < k.t.size(); ++r)
+      if (floor_t[r] <= 1.25 * fmin) quiet.push_back(k.t[r]);
+    std::sort(quiet.begin(), quiet.end());
     std::sort(k.t.begin(), k.t.end());
-    out.push_back({k.name, k.t[k.t.size() / 2], k.t.front(), k.fb, ratio[ratio.size() / 2]});
+    out.push_back({k.name, k.t[k.t.size() / 2], k.t.front(), k.fb, ratio[ratio.size() / 2], quiet[quiet.size() / 2],
+                   static_cast<int>(quiet.size())});
   }
   return out;
 }
@@ -204,13 +212,17 @@ int main(int argc, char **argv) {
 
   std::printf("batch update, n = %zu contacts, increments %.1e..%.1e mm, tol = %.0e, %d rounds\n", n, mag / 10,
               mag, tol, reps);
-  std::printf("%-58s %10s %10s %9s %9s %8s\n", "kernel", "median ns", "min ns", "M upd/s", "fallback", "x floor");
+  std::printf("%-58s %10s %10s %9s %9s %8s %9s\n", "kernel", "median ns", "min ns", "M upd/s", "fallback", "x floor",
+              "quiet ns");
   for (const Result &r : res)
-    std::printf("%-58s %10.2f %10.2f %9.1f %8.4f%% %8.2f\n", r.name.c_str(), r.median_ns, r.min_ns, 1e3 / r.median_ns,
-                100.0 * r.fallback_fraction, r.floor_ratio);
+    std::printf("%-58s %10.2f %10.2f %9.1f %8.4f%% %8.2f %9.2f\n", r.name.c_str(), r.median_ns, r.min_ns,
+                1e3 / r.median_ns, 100.0 * r.fallback_fraction, r.floor_ratio, r.quiet_ns);
+  std::printf("quiet rounds (floor within 25 %% of its best): %d of %d\n", res.empty() ? 0 : res[0].quiet_rounds, reps);
   for (const Result &r : res)
     std::printf("JSON {\"bench\": \"batch\", \"name\": \"%s\", \"median_ns\": %.4f, \"min_ns\": %.4f, "
-                "\"fallback\": %.7f, \"floor_ratio\": %.4f, \"n\": %zu, \"increment\": %g, \"tol\": %g}\n",
-                r.name.c_str(), r.median_ns, r.min_ns, r.fallback_fraction, r.floor_ratio, n, mag, tol);
+                "\"fallback\": %.7f, \"floor_ratio\": %.4f, \"quiet_ns\": %.4f, \"quiet_rounds\": %d, \"n\": %zu, "
+                "\"increment\": %g, \"tol\": %g}\n",
+                r.name.c_str(), r.median_ns, r.min_ns, r.fallback_fraction, r.floor_ratio, r.quiet_ns, r.quiet_rounds, n,
+                mag, tol);
   return 0;
 }

@@ -198,13 +198,17 @@ def main():
 
     summary = [
         ("error-controlled explicit batch update (M updates/s)", f">= {TARGETS['error_controlled_mups']:.0f}",
-         f"{mups(ec['median_ns']):.1f} (median, {ec['median_ns']:.2f} ns; best round {mups(ec['min_ns']):.1f}); "
-         f"{ec.get('floor_ratio', float('nan')):.2f}x the floor of the same round; fallback {100 * ec['fallback']:.4f} %"),
+         f"{mups(ec['median_ns']):.1f} (median of all rounds, {ec['median_ns']:.2f} ns); "
+         f"{mups(ec['quiet_ns']):.1f} (median of the {ec['quiet_rounds']} quiet rounds, {ec['quiet_ns']:.2f} ns); "
+         f"best round {mups(ec['min_ns']):.1f}; {ec['floor_ratio']:.2f}x the floor of the same round; "
+         f"fallback {100 * ec['fallback']:.4f} %"),
         ("single-evaluation mode (M updates/s)", f">= {TARGETS['single_eval_mups']:.0f}",
-         f"{mups(se['median_ns']):.1f} (median, {se['median_ns']:.2f} ns; best round {mups(se['min_ns']):.1f}); "
-         f"{se.get('floor_ratio', float('nan')):.2f}x the floor of the same round"),
+         f"{mups(se['median_ns']):.1f} (median of all rounds, {se['median_ns']:.2f} ns); "
+         f"{mups(se['quiet_ns']):.1f} (median of the quiet rounds, {se['quiet_ns']:.2f} ns); "
+         f"best round {mups(se['min_ns']):.1f}; {se['floor_ratio']:.2f}x the floor of the same round"),
         ("memory-bandwidth floor, same arrays (M updates/s)", "limit",
-         f"{mups(floor['median_ns']):.1f} (median, {floor['median_ns']:.2f} ns; best {mups(floor['min_ns']):.1f})"),
+         f"{mups(floor['median_ns']):.1f} (median of all rounds, {floor['median_ns']:.2f} ns); "
+         f"{mups(floor['quiet_ns']):.1f} (quiet rounds); best {mups(floor['min_ns']):.1f}"),
         ("ratio to plain vectorized NumPy, error-controlled", f">= {TARGETS['numpy_ratio']:.0f}x",
          f"{np_ec / ec['median_ns']:.1f}x (NumPy {np_ec:.1f} ns/update)"),
         ("ratio to plain vectorized NumPy, single evaluation", f">= {TARGETS['numpy_ratio']:.0f}x",
@@ -251,18 +255,21 @@ def write_md(path, mach, summary, batch, sweep, npb, cnl, wp, refs, args):
     L.append("`explicit_batch<BatchOptions<ErrorEstimate, Substepping, Tangent, Opening>>` "
              "(cpp/include/infilljoint/explicit.hpp); `step_batch` and `ij_step_batch` use the default "
              "options. Fallback = contacts handed to the scalar `step` (or refused without substepping).\n")
-    L.append("| kernel | median ns/update | best round ns | M updates/s (median) | x floor (same round) | fallback |\n"
-             "|---|---|---|---|---|---|")
+    L.append("| kernel | median ns/update | quiet-round median ns | best round ns | M updates/s (median, quiet) "
+             "| x floor (same round) | fallback |\n|---|---|---|---|---|---|---|")
     for r in batch:
-        L.append(f"| {r['name']} | {r['median_ns']:.2f} | {r['min_ns']:.2f} | {1e3 / r['median_ns']:.1f} | "
-                 f"{r.get('floor_ratio', float('nan')):.2f} | {100 * r['fallback']:.4f} % |")
-    L.append(f"| NumPy, same explicit update, error-controlled | {npb[True][0] * 1e9:.1f} | | "
+        L.append(f"| {r['name']} | {r['median_ns']:.2f} | {r['quiet_ns']:.2f} | {r['min_ns']:.2f} | "
+                 f"{1e3 / r['median_ns']:.1f}, {1e3 / r['quiet_ns']:.1f} | {r['floor_ratio']:.2f} | "
+                 f"{100 * r['fallback']:.4f} % |")
+    L.append(f"| NumPy, same explicit update, error-controlled | {npb[True][0] * 1e9:.1f} | | | "
              f"{1e-6 / npb[True][0]:.1f} | | {100 * npb[True][1]:.4f} % (flagged) |")
-    L.append(f"| NumPy, same explicit update, single evaluation | {npb[False][0] * 1e9:.1f} | | "
+    L.append(f"| NumPy, same explicit update, single evaluation | {npb[False][0] * 1e9:.1f} | | | "
              f"{1e-6 / npb[False][0]:.1f} | | {100 * npb[False][1]:.4f} % (flagged) |")
-    L.append("\n'x floor' is the median over rounds of the kernel's time divided by the copy-and-add floor "
-             "timed in the same round: it does not depend on how loaded the machine was during the run. "
-             "'best round' is the fastest of the rounds (the least disturbed).\n")
+    L.append(f"\nRounds: {batch[0]['quiet_rounds']} of the rounds were quiet (the bandwidth floor of that round "
+             "within 25 % of its best, i.e. the core was not shared at that moment); 'quiet-round median' is the "
+             "median over those. 'x floor' is the median over all rounds of the kernel's time divided by the "
+             "copy-and-add floor timed in the same round: it does not depend on the load. 'best round' is the "
+             "fastest round.\n")
     L.append("\nIncrement size against the fallback fraction (default kernel, n/4 contacts, 3 rounds):\n")
     L.append("| largest increment (mm) | kernel | median ns/update | fallback |\n|---|---|---|---|")
     for r in sweep:
