@@ -84,7 +84,8 @@ class Config:
     cns_sigma0: float = 5.0            # MPa
     cns_K: tuple = (5.0, 20.0, 80.0)   # MPa/mm
     cnd_ctd_gamma: float = 2.0         # mm, CND shear stopped here then CTD
-    ctd_after_load_to: float = 10.0    # MPa, reloading / loading target
+    ctd_after_load_to: float = 10.0    # MPa, reloading target after CNL
+    ctd_after_cnd_load_factor: float = 1.6   # loading CTD after CND: x sigma_start
     ctd_after_unload_frac: float = 0.2  # unload to this fraction of sigma0
     rate_check_gamma: float = 2.0      # mm, half-rate CNL at 5 MPa up to here
     servo_alpha: float = 0.25          # proportional gain / stability bound
@@ -457,8 +458,9 @@ def build_plan(cfg: Config, dv: dict, H: float, lam: float = 1.0, only=None):
     if g < cfg.gamma_max:
         stem = f"ctd_after_cnd_{st}_gamma{g:g}"
         b = Branch(stem, f"cnd_{st}_g{g:g}.restart", after=f"cnd_{st}")
+        # the CND has raised sigma already: load by a factor (negative target)
         b.legs.append(Leg(stem + "_load", "CTD",
-                          dict(dir=1, sig_stop=cfg.ctd_after_load_to * 1e6,
+                          dict(dir=1, sig_stop=-cfg.ctd_after_cnd_load_factor,
                                v_comp=v_comp)))
         b.legs.append(Leg(stem + "_unload", "CTD",
                           dict(dir=-1, sig_stop=cfg.ctd_after_unload_frac * s * 1e6,
@@ -856,7 +858,7 @@ def length_scale(cfg, A):
 
 
 def run_all(cfg: Config, out: Path, np_procs=1, jobs=1, keep_work=False,
-            quiet=False, resume=False):
+            quiet=False, resume=False, only_branches=None):
     exe = find_liggghts()
     if not exe:
         print(INSTALL_HINT, file=sys.stderr)
@@ -945,13 +947,34 @@ def run_all(cfg: Config, out: Path, np_procs=1, jobs=1, keep_work=False,
     print(f"length scale: DEM x {lam:.4g} = paper mm convention "
           f"({lam_info['rule']})", flush=True)
     rest, pv = build_plan(cfg, dv, H, lam, only="rest")
+    all_rest = rest
+    if only_branches:
+        by = {b.name: b for b in rest}
+        keep, todo = set(), [n for n in only_branches]
+        while todo:
+            n = todo.pop()
+            if n not in by:
+                raise LiggghtsError(f"unknown branch {n!r}; branches: {sorted(by)}")
+            keep.add(n)
+            if by[n].after in by:
+                todo.append(by[n].after)
+        rest = [b for b in rest if b.name in keep]
     print(f"phase 3/3: {len(rest)} branches of loading paths, {jobs} at a time",
           flush=True)
     _run_branches(exe, cfg, dv, rest, work, common, gains, np_procs, jobs, quiet, times)
-    branches = virgin + rest
+    branches = virgin + all_rest
     index, series = collect(branches, work, out, lam)
     qs = quasi_static_report(cfg, dv, H, pv, series, work)
     wall = time.time() - t_start
+    if only_branches and (out / "metadata.json").exists():
+        # partial re-run: keep the wall times of the branches not re-run
+        old = json.loads((out / "metadata.json").read_text())
+        times = dict(old.get("wall_time_branches_s", {}), **times)
+        wall = sum(times.values()) + t_prep
+        partial = {"rerun_branches": sorted(set(only_branches)),
+                   "previous_wall_time_s": old.get("wall_time_s")}
+    else:
+        partial = None
     kn, rmu = stiffness_matrices(cfg)
     meta = {
         "generator": "infilljoint.dem (python -m infilljoint.dem run)",
@@ -976,14 +999,18 @@ def run_all(cfg: Config, out: Path, np_procs=1, jobs=1, keep_work=False,
                            "in the shear direction (paper eq. 20)"},
         "quasi_static": qs,
     }
+    if partial:
+        meta["partial_rerun"] = partial
     (out / "metadata.json").write_text(json.dumps(meta, indent=1))
     (out / "index.json").write_text(json.dumps(index, indent=1))
     print(f"wrote {len(index)} CSV files, index.json and metadata.json to {out} "
           f"in {wall:.0f} s", flush=True)
     _summary(qs)
     if not keep_work:
+        # the sample restarts stay (for --resume); the branch restarts go
         for p in work.glob("*.restart"):
-            p.unlink()
+            if p.name not in ("released.restart", "virgin.restart"):
+                p.unlink()
     return 0
 
 
@@ -1014,7 +1041,19 @@ def recollect(out: Path):
     lam = meta["length_scale"]["factor"]
     virgin, _ = build_plan(cfg, dv, H, 1.0, only="virgin")
     rest, pv = build_plan(cfg, dv, H, lam, only="rest")
-    branches = virgin + rest
+    all_rest = rest
+    if only_branches:
+        by = {b.name: b for b in rest}
+        keep, todo = set(), [n for n in only_branches]
+        while todo:
+            n = todo.pop()
+            if n not in by:
+                raise LiggghtsError(f"unknown branch {n!r}; branches: {sorted(by)}")
+            keep.add(n)
+            if by[n].after in by:
+                todo.append(by[n].after)
+        rest = [b for b in rest if b.name in keep]
+    branches = virgin + all_rest
     index, series = collect(branches, out / "work", out, lam)
     meta["quasi_static"] = quasi_static_report(cfg, dv, H, pv, series, out / "work")
     meta["sample"]["periodic_cell"] = prepare_figures(out / "work")
@@ -1097,6 +1136,9 @@ def main(argv=None) -> int:
     r.add_argument("--quiet", action="store_true")
     r.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override a Config field (expert use; recorded in metadata)")
+    r.add_argument("--only", default=None, metavar="BRANCH[,BRANCH]",
+                   help="with --resume: re-run these branches (and the ones they "
+                        "start from); the other legs are collected from OUT/work")
     r.add_argument("--resume", action="store_true",
                    help="reuse work/released.restart of an earlier run in --out")
     sub.add_parser("check", help="check that LIGGGHTS and the deck are usable")
@@ -1128,7 +1170,8 @@ def main(argv=None) -> int:
         setattr(cfg, key, val)
     try:
         return run_all(cfg, Path(a.out), np_procs=a.np, jobs=a.jobs,
-                       keep_work=a.keep_work, quiet=a.quiet, resume=a.resume)
+                       keep_work=a.keep_work, quiet=a.quiet, resume=a.resume,
+                       only_branches=(a.only.split(",") if a.only else None))
     except LiggghtsError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
