@@ -18,7 +18,7 @@ from .paths import CND, CNL, CNS, CTD, drive, read_path, write_path
 CND_SIGMA0 = (1.0, 5.0, 10.0, 20.0)  # MPa, paper Fig. 5 / 14
 CNL_SIGMA0 = (1.0, 5.0, 10.0, 20.0)  # MPa, paper Fig. 16
 CNS_SIGMA0 = 5.0                      # MPa, paper Fig. 17
-CNS_STIFFNESS = (2.0, 10.0, 50.0)     # MPa/mm: the paper does not give its three values
+CNS_STIFFNESS = (5.0, 20.0, 80.0)     # MPa/mm: the paper does not give its three values; the DEM deck uses these
 GAMMA_END = 5.0                       # mm
 CTD_SIGMA_MAX = 20.0                  # MPa
 
