@@ -221,6 +221,10 @@ def main():
         ("adaptive error / tol, tol 1e-3 .. 1e-10 (worst)", "<= 10",
          f"{worst['error'] / worst['value']:.1f} ({worst['path']}, {worst['scheme']}, tol {worst['value']:g})"),
     ]
+    for sc in sorted({r["scheme"] for r in adaptive}):
+        w = max((r for r in adaptive if r["scheme"] == sc), key=lambda r: r["error"] / r["value"])
+        summary.append((f"  error / tol, worst of {sc}", "<= 10",
+                        f"{w['error'] / w['value']:.2f} ({w['path']}, tol {w['value']:g})"))
     print("\n== figures ==")
     for name, target, value in summary:
         print(f"{name:55s} target {target:>8s}  measured {value}")
