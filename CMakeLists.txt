@@ -8,6 +8,7 @@ option(INFILLJOINT_BUILD_TESTS "Build the C and C++ tests (ctest)" ${PROJECT_IS_
 option(INFILLJOINT_BUILD_PYTHON "Build the pybind11 module (on in the wheel)" OFF)
 option(INFILLJOINT_BUILD_BENCH "Build the benchmarks in bench/" OFF)
 option(INFILLJOINT_BUILD_EXAMPLES "Build the example hosts in examples/" ${PROJECT_IS_TOP_LEVEL})
+option(INFILLJOINT_NATIVE "Compile the library and module for this machine's CPU (-march=native; off for portable binaries)" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -27,6 +28,20 @@ else()
 endif()
 set(IJ_CMAKE_DIR ${IJ_LIB_DIR}/cmake/infilljoint)
 
+# Flags of the compiled targets: the explicit batch kernel vectorizes only
+# without errno-setting math and with if-converted selects; neither flag
+# changes IEEE results or NaN propagation (no -ffast-math). -march=native is
+# opt-in, with FMA contraction off so results do not depend on the CPU.
+function(infilljoint_optimize target)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${target} PRIVATE -fno-math-errno -fno-trapping-math -fopenmp-simd)
+    target_compile_definitions(${target} PRIVATE INFILLJOINT_OPENMP_SIMD)
+    if(INFILLJOINT_NATIVE)
+      target_compile_options(${target} PRIVATE -march=native -ffp-contract=off)
+    endif()
+  endif()
+endfunction()
+
 # Header-only core.
 add_library(infilljoint INTERFACE)
 add_library(infilljoint::infilljoint ALIAS infilljoint)
@@ -40,6 +55,7 @@ target_link_libraries(infilljoint INTERFACE Eigen3::Eigen)
 add_library(infilljoint_c SHARED cpp/src/c_api.cpp)
 add_library(infilljoint::c_api ALIAS infilljoint_c)
 target_link_libraries(infilljoint_c PRIVATE infilljoint)
+infilljoint_optimize(infilljoint_c)
 target_include_directories(infilljoint_c PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
   $<INSTALL_INTERFACE:${IJ_INCLUDE_DIR}>)
@@ -65,6 +81,7 @@ if(INFILLJOINT_BUILD_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
   pybind11_add_module(_core python/src/bindings.cpp)
   target_link_libraries(_core PRIVATE infilljoint)
+  infilljoint_optimize(_core)
   install(TARGETS _core LIBRARY DESTINATION .)
 endif()
 
