@@ -33,16 +33,33 @@ def _leg(spec: dict):
 
 
 def cmd_paper(args) -> int:
+    """The paper's results on the built-in defaults: the relation (Table 2)
+    along the paper's paths, then, when DEM data is present, calibration on
+    its CND/CTD/CNL legs and validation on its other CNL and CNS legs."""
     from .paper import run_paper
 
-    dem_dir = Path(args.dem) if args.dem else Path("data/dem")
-    summary = run_paper(args.out, tol=args.tol, points=args.points,
-                        dem_dir=dem_dir if dem_dir.exists() else None, plots=not args.no_plots)
+    out = Path(args.out)
+    print("[1/2] the relation with Table 2 along the paper's paths")
+    summary = run_paper(out, tol=args.tol, points=args.points, plots=not args.no_plots)
     for name, s in summary["paths"].items():
         print(f"  {name:28s} {s['kind']}  sigma0 {s['sigma0']:6.2f}  end: tau {s['tau_end']:7.3f}  "
               f"sigma {s['sigma_end']:7.3f}  u {s['u_end']:8.4f}")
-    print(f"CSV files written to {Path(args.out).resolve()}")
+    print(f"CSV files written to {out.resolve()}")
     for f in summary["figures"]:
+        print(f"figure: {Path(f).resolve()}")
+    dem = Path(args.dem)
+    if args.no_dem or not (dem / "index.json").exists():
+        print(f"[2/2] skipped: no DEM data in {dem} (infilljoint dem run --out {dem} makes it)")
+        return 0
+    from .validation import run_validation
+
+    val_out = out / "validation"
+    print(f"[2/2] calibration on {dem} and validation (about a minute)...", flush=True)
+    v = run_validation(dem, val_out, figures=not args.no_plots)
+    print(v["report"])
+    print(f"worst normalised RMS over the validation paths: {v['validation_worst']:.3f} (goal 0.10)")
+    print(f"validation written to {val_out.resolve()} (validation.md, calibration.json, figures)")
+    for f in v["figures"]:
         print(f"figure: {Path(f).resolve()}")
     return 0
 
@@ -85,7 +102,8 @@ def main(argv=None) -> int:
     pp.add_argument("--out", default="out/paper")
     pp.add_argument("--tol", type=float, default=1e-8)
     pp.add_argument("--points", type=int, default=200)
-    pp.add_argument("--dem", default=None, help="DEM data folder to overlay (default data/dem if present)")
+    pp.add_argument("--dem", default="data/dem", help="DEM data folder for calibration and validation")
+    pp.add_argument("--no-dem", action="store_true", help="the relation's paths only")
     pp.add_argument("--no-plots", action="store_true")
     pr = sub.add_parser("run", help="run a path described in a TOML file")
     pr.add_argument("file")

@@ -1,8 +1,8 @@
 """The relation's responses along the paper's paths (Figs. 14-17 trends).
 
 `run_paper(out)` writes one CSV per leg in the contract layout and, when
-matplotlib is installed, PNG figures; with DEM data (data/dem/index.json)
-present the DEM curves are drawn solid under the relation's dotted ones.
+matplotlib is installed, PNG figures. The DEM comparison (DEM solid, the
+calibrated relation dotted) is drawn by infilljoint.validation.
 """
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _core
-from .paths import CND, CNL, CNS, CTD, drive, read_path, write_path
+from .paths import CND, CNL, CNS, CTD, drive, write_path
 
 CND_SIGMA0 = (1.0, 5.0, 10.0, 20.0)  # MPa, paper Fig. 5 / 14
 CNL_SIGMA0 = (1.0, 5.0, 10.0, 20.0)  # MPa, paper Fig. 16
@@ -39,28 +39,7 @@ def paper_paths(p: "_core.Parameters", tol: float = 1e-8, points: int = 200) -> 
     return out
 
 
-def _dem_curves(dem_dir: Path) -> dict:
-    """DEM legs by kind from data/dem/index.json (empty if absent)."""
-    index = dem_dir / "index.json"
-    if not index.exists():
-        return {}
-    meta = json.loads(index.read_text())
-    entries = meta.get("files", meta) if isinstance(meta, dict) else meta
-    curves = {}
-    items = entries.items() if isinstance(entries, dict) else ((e.get("file"), e) for e in entries)
-    for name, info in items:
-        if not name:
-            continue
-        f = dem_dir / name
-        if f.exists():
-            try:
-                curves[name] = (str(info.get("kind", "")).upper(), read_path(f), info)
-            except ValueError:
-                continue
-    return curves
-
-
-def _figures(paths: dict, out: Path, dem: dict) -> list:
+def _figures(paths: dict, out: Path) -> list:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -68,9 +47,6 @@ def _figures(paths: dict, out: Path, dem: dict) -> list:
 
     files = []
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-
-    def dem_of(kind):
-        return [(n, c) for n, (k, c, _info) in dem.items() if k == kind]
 
     def finish(fig, name, title):
         fig.suptitle(title)
@@ -83,26 +59,19 @@ def _figures(paths: dict, out: Path, dem: dict) -> list:
     def shear_figure(kind, panels, label, name, title):
         """Two panels against gamma; panels = ((column, ylabel), ...)."""
         fig, ax = plt.subplots(1, 2, figsize=(10, 4))
-        for _n, c in dem_of(kind):
-            for a, (col, _lab) in zip(ax, panels):
-                y = c[col] - c[col][0] if col == "u" else c[col]
-                a.plot(c["gamma"], y, "-", color="0.6", lw=1)
         for i, (pname, (_kind, r)) in enumerate(k for k in paths.items() if k[1][0] == kind):
             for a, (col, _lab) in zip(ax, panels):
                 a.plot(r.gamma, getattr(r, col), ":", color=colors[i % len(colors)], lw=2, label=label(pname, r))
         for a, (_col, lab) in zip(ax, panels):
             a.set(xlabel="gamma (mm)", ylabel=lab)
         ax[0].legend()
-        finish(fig, name, title + (" — DEM solid, relation dotted" if dem else ""))
+        finish(fig, name, title)
 
     by_sigma0 = lambda _name, r: f"sigma0 = {r.sigma[0]:g} MPa"
     shear_figure("CND", (("tau", "tau (MPa)"), ("sigma", "sigma (MPa)")), by_sigma0, "fig14_cnd.png",
                  "CND (du = 0): contractant then dilatant")
     # CTD (the paper's Figs. 3 and 15)
     fig, ax = plt.subplots(figsize=(5, 4))
-    for n, c in dem_of("CTD"):
-        if "virgin" in n:  # the sheared-state CTD legs belong to the calibration figures
-            ax.plot(c["u"], c["sigma"], "-", color="0.6", lw=1)
     for name in ("ctd_virgin_load", "ctd_virgin_unload"):
         r = paths[name][1]
         ax.plot(r.u, r.sigma, ":", lw=2, label=name.replace("_", " "))
@@ -118,7 +87,7 @@ def _figures(paths: dict, out: Path, dem: dict) -> list:
     return files
 
 
-def run_paper(out, p=None, tol: float = 1e-8, points: int = 200, dem_dir=None, plots: bool = True, log=print) -> dict:
+def run_paper(out, p=None, tol: float = 1e-8, points: int = 200, plots: bool = True, log=print) -> dict:
     """Writes the paper's paths (CSV, PNG) into `out`; returns a summary."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -137,13 +106,10 @@ def run_paper(out, p=None, tol: float = 1e-8, points: int = 200, dem_dir=None, p
         }
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     log(f"computed {len(paths)} paths in {elapsed:.3f} s (tol {tol:g}, {points} rows per leg)")
-    dem = _dem_curves(Path(dem_dir)) if dem_dir else {}
-    if dem:
-        log(f"DEM data: {len(dem)} legs from {dem_dir}")
     figures = []
     if plots:
         try:
-            figures = _figures(paths, out, dem)
+            figures = _figures(paths, out)
         except ImportError:
             log("matplotlib not installed: CSV only (pip install 'infilljoint[plot]' for figures)")
     summary["figures"] = [str(f) for f in figures]
