@@ -125,30 +125,6 @@ INFILLJOINT_INLINE double exp(double x) noexcept {
 
 // log(x) for finite normal x > 0, about 1 ulp: x = 2^e m with m in
 // [sqrt(1/2), sqrt(2)), log m = 2 atanh(s), s = (m-1)/(m+1), |s| < 0.172.
-INFILLJOINT_INLINE double log(double x) noexcept {
-  const std::uint64_t b = to_bits(x);
-  constexpr std::uint64_t sqrt_half_bits = 0x3fe6a09e667f3bcdull, off = std::uint64_t(1024) << 52;
-  // eo = e + 1024 >= 0 with e the exponent of x against the split at sqrt(1/2)
-  const std::uint64_t eo = (b - sqrt_half_bits + off) >> 52;
-  const double m = from_bits(b + off - (eo << 52));
-  constexpr double shifter = 6755399441055744.0;  // 1.5 * 2^52
-  const double e = (from_bits(eo + to_bits(shifter)) - shifter) - 1024.0;
-  const double s = (m - 1.0) / (m + 1.0), s2 = s * s;
-  double p = 1.0 / 21.0;
-  p = p * s2 + 1.0 / 19.0;
-  p = p * s2 + 1.0 / 17.0;
-  p = p * s2 + 1.0 / 15.0;
-  p = p * s2 + 1.0 / 13.0;
-  p = p * s2 + 1.0 / 11.0;
-  p = p * s2 + 1.0 / 9.0;
-  p = p * s2 + 1.0 / 7.0;
-  p = p * s2 + 1.0 / 5.0;
-  p = p * s2 + 1.0 / 3.0;
-  const double log_m = 2.0 * s + 2.0 * s * s2 * p;
-  constexpr double ln2_hi = 6.93147180369123816490e-01, ln2_lo = 1.90821492927058770002e-10;
-  return e * ln2_hi + (e * ln2_lo + log_m);
-}
-
 // log in two parts so that a caller can share the one division with others:
 // log_split gives m in [sqrt(1/2), sqrt(2)) and e with x = 2^e m;
 // log_join(m, e, 1/(m+1)) finishes it.
