@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Fuzzes the C ABI for N seconds (default 60) with libFuzzer under ASan and
+# UBSan, installing Debian's clang and its runtime if absent.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if ! command -v clang++ >/dev/null || ! ls /usr/lib/llvm-*/lib/clang/*/lib/linux/libclang_rt.fuzzer-x86_64.a >/dev/null 2>&1; then
+  SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends clang libclang-rt-14-dev libeigen3-dev >/dev/null
+fi
+exec sh tests/fuzz/run.sh "${1:-60}"
