@@ -17,7 +17,7 @@ from ._core import version as __version__
 from .paths import CND, CNL, CNS, CTD, Mixed, PathResult, drive, read_path, write_path
 
 __all__ = [
-    "Parameters", "Joint", "moduli", "increment", "step_batch", "status_message",
+    "Parameters", "Joint", "Joint3D", "moduli", "increment", "step_batch", "status_message",
     "CTD", "CND", "CNL", "CNS", "Mixed", "drive", "PathResult", "read_path", "write_path",
     "calibrate", "get_include", "get_library", "get_cmake_dir",
 ]
