@@ -790,6 +790,20 @@ def parse_state(screen: Path):
     return st
 
 
+def _with_prerequisites(branches, names):
+    """The named branches and the ones they start from, in plan order."""
+    by = {b.name: b for b in branches}
+    keep, todo = set(), list(names)
+    while todo:
+        n = todo.pop()
+        if n not in by:
+            raise LiggghtsError(f"unknown branch {n!r}; branches: {sorted(by)}")
+        keep.add(n)
+        if by[n].after in by:
+            todo.append(by[n].after)
+    return [b for b in branches if b.name in keep]
+
+
 def _run_branches(exe, cfg, dv, branches, work, common, gains, np_procs, jobs,
                   quiet, times):
     drivers = {b.name: write_branch_driver(cfg, dv, b, work, common, gains)
@@ -949,16 +963,7 @@ def run_all(cfg: Config, out: Path, np_procs=1, jobs=1, keep_work=False,
     rest, pv = build_plan(cfg, dv, H, lam, only="rest")
     all_rest = rest
     if only_branches:
-        by = {b.name: b for b in rest}
-        keep, todo = set(), [n for n in only_branches]
-        while todo:
-            n = todo.pop()
-            if n not in by:
-                raise LiggghtsError(f"unknown branch {n!r}; branches: {sorted(by)}")
-            keep.add(n)
-            if by[n].after in by:
-                todo.append(by[n].after)
-        rest = [b for b in rest if b.name in keep]
+        rest = _with_prerequisites(rest, only_branches)
     print(f"phase 3/3: {len(rest)} branches of loading paths, {jobs} at a time",
           flush=True)
     _run_branches(exe, cfg, dv, rest, work, common, gains, np_procs, jobs, quiet, times)
@@ -1041,19 +1046,9 @@ def recollect(out: Path):
     lam = meta["length_scale"]["factor"]
     virgin, _ = build_plan(cfg, dv, H, 1.0, only="virgin")
     rest, pv = build_plan(cfg, dv, H, lam, only="rest")
-    all_rest = rest
     if only_branches:
-        by = {b.name: b for b in rest}
-        keep, todo = set(), [n for n in only_branches]
-        while todo:
-            n = todo.pop()
-            if n not in by:
-                raise LiggghtsError(f"unknown branch {n!r}; branches: {sorted(by)}")
-            keep.add(n)
-            if by[n].after in by:
-                todo.append(by[n].after)
-        rest = [b for b in rest if b.name in keep]
-    branches = virgin + all_rest
+        _with_prerequisites(rest, only_branches)  # checks the names
+    branches = virgin + rest
     index, series = collect(branches, out / "work", out, lam)
     meta["quasi_static"] = quasi_static_report(cfg, dv, H, pv, series, out / "work")
     meta["sample"]["periodic_cell"] = prepare_figures(out / "work")
