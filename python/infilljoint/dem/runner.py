@@ -404,33 +404,26 @@ def build_plan(cfg: Config, dv: dict, H: float, lam: float = 1.0, only=None):
                            dict(dir=-1, sig_stop=cfg.ctd_unload_to * 1e6, v_comp=v_comp)))
     branches.append(virgin)
 
-    for s in cfg.sigma0_list:
+    def shear_branch(kind, servo, s, stops):
+        """A CND or CNL shear from sigma0 = s to gamma_max, pausing (and
+        saving a restart) at each stop below it."""
         st = sig_tag(s)
-        rs = f"s_{st}.restart"
-        # CND
-        b = Branch(f"cnd_{st}", rs, after="virgin")
-        stops = [cfg.cnd_ctd_gamma] if s == cfg.cns_sigma0 else []
+        tag = f"{kind.lower()}_{st}"
+        b = Branch(tag, f"s_{st}.restart", after="virgin")
         g_list = [g for g in stops if g < cfg.gamma_max] + [cfg.gamma_max]
         for k, g in enumerate(g_list):
-            b.legs.append(Leg(f"cnd_{st}", "CND",
-                              dict(servo=0, k_cns=0.0, sig0=s * 1e6,
+            b.legs.append(Leg(tag, kind,
+                              dict(servo=servo, k_cns=0.0, sig0=s * 1e6,
                                    v_shear=v_shear(s), gam_stop=g * mm),
-                              restart_out=(f"cnd_{st}_g{g:g}.restart"
+                              restart_out=(f"{tag}_g{g:g}.restart"
                                            if g != cfg.gamma_max else None),
                               part=k))
-        branches.append(b)
-        # CNL
-        b = Branch(f"cnl_{st}", rs, after="virgin")
-        stops = list(cfg.cnl_stops) if s == cfg.cns_sigma0 else []
-        g_list = [g for g in stops if g < cfg.gamma_max] + [cfg.gamma_max]
-        for k, g in enumerate(g_list):
-            b.legs.append(Leg(f"cnl_{st}", "CNL",
-                              dict(servo=1, k_cns=0.0, sig0=s * 1e6,
-                                   v_shear=v_shear(s), gam_stop=g * mm),
-                              restart_out=(f"cnl_{st}_g{g:g}.restart"
-                                           if g != cfg.gamma_max else None),
-                              part=k))
-        branches.append(b)
+        return b
+
+    for s in cfg.sigma0_list:
+        first = s == cfg.cns_sigma0  # the branches the CTD-after-shear legs start from
+        branches.append(shear_branch("CND", 0, s, [cfg.cnd_ctd_gamma] if first else []))
+        branches.append(shear_branch("CNL", 1, s, list(cfg.cnl_stops) if first else []))
     s = cfg.cns_sigma0
     st = sig_tag(s)
     for K in cfg.cns_K:
