@@ -28,7 +28,8 @@ reason; they keep their start value, which the report says.
 `extended=True` also fits the extensions of the compiled relation
 (docs/theory.md, "Extensions"): phi falling with log(1 + sigma/sigma_ref),
 G_gamma0 and G_gammaf as power laws of sigma/sigma_ref, dilatancy on the line
-decaying with the sliding, with stress-dilatancy. Default: the paper's relation.
+decaying with the sliding, with stress-dilatancy, and the same stress-dilatancy
+rule below the line. Default: the paper's relation.
 """
 from __future__ import annotations
 
@@ -54,7 +55,7 @@ DEFAULT_FREE = ("N_gamma0", "N_gamma_dil", "G_gamma0", "G_gammaf", "N_u0", "N_uf
 CONSTANTS = ("dilatancy_unload_ratio", "normal_unload_ratio", "stiffness_decay_base", "normal_exponent")
 #: the extensions beyond the paper, freed by extended=True
 EXTENSIONS = ("dphi_deg", "G_gamma0_exponent", "G_gammaf_exponent", "line_dilatancy", "dilatancy_slide",
-              "stress_dilatancy")
+              "stress_dilatancy", "dilatancy_below_line")
 PENALTY = 10.0              # normalised residual given to a path the relation cannot replay
 
 
@@ -171,7 +172,9 @@ def _default_bounds(name: str, v: float) -> tuple:
     if name == "line_dilatancy":
         return (0.0, 1.5)
     if name == "stress_dilatancy":
-        return (0.0, 3.0)
+        return (0.05, 3.0)  # > 0: the dilatancy below the line divides by it
+    if name == "dilatancy_below_line":
+        return (0.0, 1.0)
     if name in ("dilatancy_unload_ratio", "normal_unload_ratio"):
         return (1.0, 30.0)
     if name == "stiffness_decay_base":
@@ -219,7 +222,8 @@ def extension_guess(paths: Sequence[PathData], base: dict) -> dict:
     mobilised friction of the CNL shears against log10(1 + sigma/sigma_ref),
     the G_gamma0 exponent from the initial CND slopes against sigma0 (log-log);
     a line dilatancy of 0.3 decaying over half the shear of the CNL legs,
-    beta 0.4 (both must start > 0: at d0 = 0 the other two are invisible)."""
+    beta 0.4, half of the stress-dilatancy rate below the line (all must
+    start > 0: at d0 = 0 the others are invisible)."""
     g = dict(base)
     sref = g["sigma_ref"]
     cnl = [p for p in paths if p.kind == "CNL" and p.sigma[0] > 0]
@@ -240,6 +244,8 @@ def extension_guess(paths: Sequence[PathData], base: dict) -> dict:
         span = [float(np.ptp(p.gamma)) for p in cnl] or [1.0]
         g["dilatancy_slide"] = 0.5 * float(np.median(span))
         g["stress_dilatancy"] = 0.4
+    if g.get("dilatancy_below_line", 0.0) == 0.0:
+        g["dilatancy_below_line"] = 0.5
     return g
 
 

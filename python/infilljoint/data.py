@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -31,6 +32,10 @@ class PathData:
     sigma: np.ndarray
     stiffness: float = 0.0
     info: dict = field(default_factory=dict)
+    #: the leg this one continues from: (parent PathData, the parent's control
+    #: value at this leg's start), from the index's "before" (link_history);
+    #: None for a leg from the virgin sample or of unknown history
+    parent: tuple | None = None
 
     @property
     def control(self) -> np.ndarray:
@@ -62,7 +67,7 @@ class PathData:
             sel = np.unique(np.concatenate(([0], order[pos], [len(idx) - 1])))
             idx = idx[sel]
         return PathData(self.name, self.kind, self.gamma[idx], self.u[idx], self.tau[idx],
-                        self.sigma[idx], self.stiffness, self.info)
+                        self.sigma[idx], self.stiffness, self.info, self.parent)
 
 
 def _as_arrays(src, name: str) -> dict:
@@ -273,6 +278,7 @@ def load_dataset(data_dir, include_checks: bool = False, notes: list | None = No
             paths.append(load_path(f, e["kind"], name=str(f), stiffness=_stiffness(e), info=e))
         notes += [f"{f}: not used: not listed in {index}" for f in sorted(data_dir.glob("*.csv"))
                   if f.resolve() not in listed]
+        link_history(paths, notes)
     else:
         paths = load_files(sorted(data_dir.glob("*.csv")))
     if not paths:
@@ -294,7 +300,45 @@ def load_files(files) -> list:
             raise Refusal(f"{f}: kind: cannot tell the kind of path (CTD/CND/CNL/CNS): list it in index.json "
                           "or start its name with ctd_, cnd_, cnl_ or cns_")
         out.append(load_path(f, kind, name=str(f), stiffness=_stiffness(info), info=info))
+    link_history(out)
     return out
+
+
+VIRGIN = "virgin sample"
+_BEFORE = re.compile(r"^\s*(?P<leg>[^\s]+?)(?:\.csv)?(?:\s+up to\s+.*)?\s*$")
+
+
+def link_history(paths: list, notes: list | None = None) -> None:
+    """Sets each leg's `parent` from the last item of its index entry's
+    "before" (the deck's history: "virgin sample", "LEG", or "LEG up to
+    gamma=X mm" / "LEG up to sigma=X MPa", LEG a file name without .csv):
+    the parent leg among `paths` and the parent's control value at this
+    leg's first row (u for a CTD parent, gamma otherwise), where the parent
+    is cut. A parent not among the paths leaves parent None (its start is
+    then replayed without history; named in `notes`). Cycles are refused."""
+    by_stem = {Path(p.name).stem: p for p in paths}
+    for p in paths:
+        before = p.info.get("before")
+        if isinstance(before, str):
+            before = [before]
+        if not before or before[-1].strip().lower() == VIRGIN:
+            continue
+        m = _BEFORE.match(before[-1])
+        parent = by_stem.get(m.group("leg")) if m else None
+        if parent is None or parent is p:
+            if notes is not None:
+                notes.append(f"{p.name}: history: the leg before it, {before[-1]!r}, is not among the data; "
+                             "its start is replayed without the internal state (sliding) of that history")
+            continue
+        cut = float(p.u[0] if parent.kind == "CTD" else p.gamma[0])
+        p.parent = (parent, cut)
+    for p in paths:  # a cycle would make the replay of the history recurse forever
+        seen, q = {id(p)}, p.parent
+        while q is not None:
+            if id(q[0]) in seen:
+                raise Refusal(f"{p.name}: history: the \"before\" entries form a cycle through {q[0].name}")
+            seen.add(id(q[0]))
+            q = q[0].parent
 
 
 def sigma0_of(p: PathData) -> float:

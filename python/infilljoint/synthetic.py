@@ -38,7 +38,7 @@ def synthetic_dataset(out, p=None, *, noise=0.01, seed=0, points=60, gamma_end=5
             j = r.final
         return res
 
-    def put(name, kind, d, sigma0, K=0.0, history="virgin"):
+    def put(name, kind, d, sigma0, K=0.0, history="virgin", before=()):
         d = {k: np.array(v, float) for k, v in d.items()}
         for k in ("tau", "sigma", "u"):
             if (kind == "CTD" and k == "u") or (kind == "CND" and k == "u"):
@@ -48,32 +48,41 @@ def synthetic_dataset(out, p=None, *, noise=0.01, seed=0, points=60, gamma_end=5
             d[k] = d[k] + e
         d["sigma"] = np.maximum(d["sigma"], 0.0)
         write_path(out / name, d["gamma"], d["u"], d["tau"], d["sigma"])
-        index.append({"file": name, "kind": kind, "sigma0": sigma0, "K": K, "history": history})
+        index.append({"file": name, "kind": kind, "sigma0": sigma0, "K": K, "history": history,
+                      "before": ["virgin sample", *before]})  # the deck's form (data.link_history)
 
     def at(s):
         return drive(p, CTD(sigma=s), points=20).final
 
     a, b = run([CTD(sigma=20.0), CTD(sigma=0.2)])
     put("ctd_virgin_load.csv", "CTD", a, 0.0)
-    put("ctd_virgin_unload.csv", "CTD", b, 20.0, history="virgin CTD to 20 MPa")
+    put("ctd_virgin_unload.csv", "CTD", b, 20.0, history="virgin CTD to 20 MPa", before=["ctd_virgin_load"])
     for s in (1.0, 5.0, 10.0, 20.0):
-        j = at(s)
-        put(f"cnd_{s:g}MPa.csv", "CND", run(CND(gamma=gamma_end), j)[0], s, history=f"virgin CTD to {s:g} MPa")
-        put(f"cnl_{s:g}MPa.csv", "CNL", run(CNL(gamma=gamma_end), j)[0], s, history=f"virgin CTD to {s:g} MPa")
-    j5 = at(5.0)
+        j, hist = at(s), [f"ctd_virgin_load up to sigma={s:g} MPa"]
+        put(f"cnd_{s:g}MPa.csv", "CND", run(CND(gamma=gamma_end), j)[0], s, history=f"virgin CTD to {s:g} MPa",
+            before=hist)
+        put(f"cnl_{s:g}MPa.csv", "CNL", run(CNL(gamma=gamma_end), j)[0], s, history=f"virgin CTD to {s:g} MPa",
+            before=hist)
+    j5, hist5 = at(5.0), ["ctd_virgin_load up to sigma=5 MPa"]
     for K in (2.0, 10.0, 50.0):
         put(f"cns_5MPa_K{K:g}.csv", "CNS", run(CNS(gamma=gamma_end, stiffness=K), j5)[0], 5.0, K=K,
-            history="virgin CTD to 5 MPa")
+            history="virgin CTD to 5 MPa", before=hist5)
     for g0 in (0.5, 1.0, 2.0, 4.0):
         j = drive(p, CNL(gamma=g0), start=j5, points=20).final
         a, b = run([CTD(sigma=1.0), CTD(sigma=10.0)], j)
+        cut = hist5 + [f"cnl_5MPa up to gamma={g0:g} mm"]
         put(f"ctd_after_cnl5_g{g0:g}_unload.csv", "CTD", a, float(a["sigma"][0]),
-            history=f"CNL at 5 MPa to gamma {g0:g} mm")
+            history=f"CNL at 5 MPa to gamma {g0:g} mm", before=cut)
         put(f"ctd_after_cnl5_g{g0:g}_reload.csv", "CTD", b, float(b["sigma"][0]),
-            history=f"CNL at 5 MPa to gamma {g0:g} mm, CTD unloading to 1 MPa")
-    c = run(CTD(sigma=2.0), drive(p, [CND(gamma=1.0), CTD(sigma=15.0)], start=j5, points=20).final)[0]
-    put("ctd_after_cnd5_g1_ctd15_unload.csv", "CTD", c, float(c["sigma"][0]),
-        history="CND from 5 MPa to gamma 1 mm, CTD to 15 MPa")
+            history=f"CNL at 5 MPa to gamma {g0:g} mm, CTD unloading to 1 MPa",
+            before=cut + [f"ctd_after_cnl5_g{g0:g}_unload"])
+    c = drive(p, CND(gamma=1.0), start=j5, points=20).final
+    a, b = run([CTD(sigma=15.0), CTD(sigma=2.0)], c)
+    cut = hist5 + ["cnd_5MPa up to gamma=1 mm"]
+    put("ctd_after_cnd5_g1_ctd15_load.csv", "CTD", a, float(a["sigma"][0]),
+        history="CND from 5 MPa to gamma 1 mm", before=cut)
+    put("ctd_after_cnd5_g1_ctd15_unload.csv", "CTD", b, float(b["sigma"][0]),
+        history="CND from 5 MPa to gamma 1 mm, CTD to 15 MPa", before=cut + ["ctd_after_cnd5_g1_ctd15_load"])
     (out / "index.json").write_text(json.dumps({"source": "synthetic: the relation itself plus noise",
                                                 "parameters": p.to_dict(),
                                                 "noise": noise, "seed": seed, "files": index}, indent=2))

@@ -50,7 +50,7 @@ static void test_parameters(void) {
   double v = 0.0;
   size_t i, n = ij_parameter_count();
   CHECK(m != NULL);
-  CHECK(n == 21);
+  CHECK(n == 22);
   CHECK(ij_parameter_name(n) == NULL);
   for (i = 0; i < n; ++i) {
     const char *name = ij_parameter_name(i);

@@ -21,7 +21,7 @@ Parameters extended_parameters() {
   p.phi_deg = 40.0; p.phi_c_deg = 25.0; p.G_gamma0 = 13.0; p.G_gammaf = 2.7; p.N_gamma0 = 8.0;
   p.N_gamma_dil = 5.7; p.G_u_max_plus = 12.5; p.G_u_max_minus = 24.0;
   p.dphi_deg = 4.0; p.G_gamma0_exponent = 0.4; p.G_gammaf_exponent = 0.2;
-  p.line_dilatancy = 0.45; p.dilatancy_slide = 2.5; p.stress_dilatancy = 0.4;
+  p.line_dilatancy = 0.45; p.dilatancy_slide = 2.5; p.stress_dilatancy = 0.4; p.dilatancy_below_line = 0.8;
   return p;
 }
 
@@ -36,7 +36,8 @@ void test_off_by_default() {
   CHECK(!m.extended);
   // each extension alone switches the model to the extended formulas
   const double Parameters::*fields[] = {&Parameters::dphi_deg, &Parameters::G_gamma0_exponent,
-                                        &Parameters::G_gammaf_exponent, &Parameters::line_dilatancy};
+                                        &Parameters::G_gammaf_exponent, &Parameters::line_dilatancy,
+                                        &Parameters::dilatancy_below_line};
   for (auto f : fields) {
     Parameters q;
     q.*const_cast<double Parameters::*>(f) = 0.1;
@@ -53,7 +54,8 @@ void test_off_by_default() {
       {&Parameters::dphi_deg, -1.0, "dphi_deg"}, {&Parameters::dphi_deg, 9.0, "dphi_deg"},  // 29 - 2.004*9 < 12
       {&Parameters::G_gamma0_exponent, 1.0, "G_gamma0_exponent"}, {&Parameters::G_gammaf_exponent, -0.1, "G_gammaf_exponent"},
       {&Parameters::line_dilatancy, 2.5, "line_dilatancy"}, {&Parameters::dilatancy_slide, 0.0, "dilatancy_slide"},
-      {&Parameters::stress_dilatancy, -0.5, "stress_dilatancy"}};
+      {&Parameters::stress_dilatancy, -0.5, "stress_dilatancy"},
+      {&Parameters::dilatancy_below_line, 1.5, "dilatancy_below_line"}};
   for (const auto &b : bad) {
     Parameters r;
     r.*(b.f) = b.v;
@@ -64,6 +66,36 @@ void test_off_by_default() {
   const Parameters s = extended_parameters().scaled(1e6, 1e-3);
   CHECK_CLOSE(s.dilatancy_slide, 2.5e-3, 1e-15, 0);
   CHECK(s.dphi_deg == 4.0 && s.G_gamma0_exponent == 0.4 && s.line_dilatancy == 0.45);
+}
+
+// The dilatancy below the line, in increment(): eq. 13 of the same state at
+// the elastic part du + D dgamma' of the normal increment, D = b (x - tan
+// phi(sigma)) / beta, in forward shear only; nothing on the line.
+void test_dilatancy_below_line() {
+  const Parameters p = extended_parameters();
+  Parameters q = p;
+  q.dilatancy_below_line = 0.0;
+  Model m, m0;
+  CHECK(m.set(p) == Status::ok && m0.set(q) == Status::ok);
+  const double sigma = 5.0, t_cs = tan_phi_of(p, sigma);
+  const double D_slope = p.dilatancy_below_line / p.stress_dilatancy;
+  for (double x : {0.3, t_cs + 0.02, t_cs + 0.1}) {
+    for (double o : {1.0, -1.0}) {  // mirror: tau < 0 with dgamma < 0 is forward shear too
+      const double tau = o * x * sigma, D = std::max(x - t_cs, 0.0) * D_slope;
+      for (double du : {-0.02, 0.0, 0.01}) {
+        const Vector2 a = increment(m, tau, sigma, o * 0.1, du);
+        const Vector2 b = increment(m0, tau, sigma, o * 0.1, du + D * 0.1);
+        CHECK_CLOSE(a(0), b(0), 1e-14, 1e-14);
+        CHECK_CLOSE(a(1), b(1), 1e-14, 1e-14);
+        const Vector2 c = increment(m, tau, sigma, -o * 0.1, du);  // backward shear: elastic
+        const Vector2 e = increment(m0, tau, sigma, -o * 0.1, du);
+        CHECK(c(0) == e(0) && c(1) == e(1));
+      }
+    }
+  }
+  const double t_line = m.law(sigma, 0.0).t;  // on the line: the line's own rule, unchanged
+  const Vector2 a = increment(m, t_line * sigma, sigma, 0.1, -0.01), b = increment(m0, t_line * sigma, sigma, 0.1, -0.01);
+  CHECK(a(0) == b(0) && a(1) == b(1));
 }
 
 // Law against its formulas written out.
@@ -263,6 +295,7 @@ void test_batch_route() {
 int main() {
   test_off_by_default();
   test_law();
+  test_dilatancy_below_line();
   test_curved_line_unloading();
   test_cnl_softening();
   test_walks();

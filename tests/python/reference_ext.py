@@ -27,7 +27,8 @@ def law(p, sigma, slide):
     Gf = p.G_gammaf * yg ** p.G_gammaf_exponent
     k = y ** p.normal_exponent if s > 0 else 0.0
     N_line = d * p.normal_unload_ratio * p.N_uf * k
-    return dict(t=t, G0=G0, Gf=Gf, N_line=N_line, L_sigma=t + s * dtphi, L_slide=-s * p.stress_dilatancy * d / p.dilatancy_slide, k=k)
+    return dict(t=t, G0=G0, Gf=Gf, N_line=N_line, L_sigma=t + s * dtphi, L_slide=-s * p.stress_dilatancy * d / p.dilatancy_slide, k=k,
+                t_cs=tphi)
 
 
 def moduli(p, zone, tau, sigma, slide):
@@ -56,15 +57,20 @@ def eq13(Pp, Pm, dg, du):
 
 
 def rate(p, zone, z, K):
-    """(dtau, dsigma, du, dslide) per unit forward shear; du solves dsigma + K du = 0."""
+    """(dtau, dsigma, du, dslide) per unit forward shear; du solves dsigma + K du = 0.
+    Below the line eq. 13 takes the elastic part du + D of du, D the plastic
+    dilatancy b max(0, x - tan phi(sigma)) / beta (dilatancy_below_line)."""
     tau, sigma, _u, slide = z
     Pp, Pm, L = moduli(p, zone, tau, sigma, slide)
-    cond = lambda du: eq13(Pp, Pm, 1.0, du)[1] + K * du  # noqa: E731
+    D = 0.0
+    if zone != "line" and p.dilatancy_below_line > 0:
+        D = p.dilatancy_below_line * max(0.0, min(tau / sigma, L["t"]) - L["t_cs"]) / p.stress_dilatancy
+    cond = lambda du: eq13(Pp, Pm, 1.0, du + D)[1] + K * du  # noqa: E731
     a, b = -1.0, 1.0
     while cond(a) * cond(b) > 0:
         a, b = 2 * a, 2 * b
     du = brentq(cond, a, b, xtol=1e-15, rtol=4 * np.finfo(float).eps)
-    r = eq13(Pp, Pm, 1.0, du)
+    r = eq13(Pp, Pm, 1.0, du + D)
     if zone == "line":
         return [L["L_sigma"] * r[1] + L["L_slide"], r[1], du, 1.0]
     return [r[0], r[1], du, 0.0]

@@ -10,6 +10,7 @@ import pytest
 import infilljoint as ij
 from infilljoint.calibration import calibrate
 from infilljoint.data import load_dataset, load_path
+from infilljoint.replay import history_state as replay_history
 from infilljoint.replay import replay
 from infilljoint import validation as V
 from infilljoint.synthetic import synthetic_dataset
@@ -203,22 +204,43 @@ def test_cli_calibrate_on_folder(tmp_path, capsys):
     assert rc == 2
 
 
+def test_history_replays_the_sliding_of_the_leg_before(tmp_path):
+    """A leg's start state after sliding comes from its history: noise-free
+    data of the extended relation, every leg of the deck's layout (the CTD
+    legs after a CNL shear started on a softened line included) is
+    replayed to the integrator's tolerance; the same CTD legs replayed
+    without their history (slide = 0, the replay before) are off by > 5 %."""
+    p = ij.Parameters(**TRUE_EXT)
+    paths = load_dataset(synthetic_dataset(tmp_path / "data", p, noise=0.0, points=25))
+    after = [q for q in paths if "after_cnl5_g4" in q.name]
+    assert len(after) == 2 and after[1].parent[0] is after[0] and after[0].parent[0].name.endswith("cnl_5MPa.csv")
+    assert replay_history(after[1], p) == replay_history(after[0], p) and replay_history(after[0], p)[1] > 1.0
+    for q in paths:
+        r = replay(p, q)
+        for k in q.outputs:
+            assert np.max(np.abs(r[k] - getattr(q, k))) <= 1e-4 * max(np.ptp(getattr(q, k)), 1.0), (q.name, k)
+    for q in after:
+        q.parent = None
+        r = replay(p, q)
+        assert max(np.max(np.abs(r[k] - getattr(q, k))) / np.ptp(getattr(q, k)) for k in q.outputs) > 0.05, q.name
+
+
 @pytest.mark.slow
 def test_extended_round_trip(tmp_path):
     """Data of the extended relation (the deck's legs, 1 % noise): calibrate
-    with extended=True from a perturbed start on the legs with an unsheared
-    start (their slide is 0, as the replay assumes; docs/calibration.md) gives
-    the parameters back: dphi, the G_gamma0 exponent and phi within 3 of
-    their standard deviations; the three dilatancy parameters, correlated
-    with each other (|r| > 0.95), within 4. The fit predicts the validation
+    with extended=True from a perturbed start on every calibration leg, the
+    CTD legs after the CNL shears included (their start on a softened line
+    comes from the replayed history), gives the parameters back: each
+    within 3 of its standard deviations (the three dilatancy parameters,
+    correlated with each other, within 4). The fit predicts the validation
     legs far better than the paper's relation fitted to the same legs."""
     p = ij.Parameters(**TRUE_EXT)
     d = synthetic_dataset(tmp_path / "data", p, noise=0.01, points=40)
     cal, val = V.split(load_dataset(d))
-    fresh = {k: [q for q in v if q.gamma[0] == 0.0] for k, v in cal.items()}
+    assert any(q.parent and q.parent[0].kind == "CNL" for q in cal["ctd"])
     start = dict(TRUE_EXT, dphi_deg=2.0, G_gamma0_exponent=0.2, line_dilatancy=0.4, dilatancy_slide=2.5,
                  stress_dilatancy=0.3)
-    fit = calibrate(**fresh, start=start, extended=True, max_points=40)
+    fit = calibrate(**cal, start=start, extended=True, max_points=40)
     got = fit.parameters.to_dict()
     for k, n_sd in (("dphi_deg", 3), ("G_gamma0_exponent", 3), ("phi_deg", 3), ("line_dilatancy", 4),
                     ("dilatancy_slide", 4), ("stress_dilatancy", 4)):
@@ -226,7 +248,7 @@ def test_extended_round_trip(tmp_path):
         assert math.isfinite(sd) and sd < 0.5 * abs(TRUE_EXT[k]), k
         assert abs(got[k] - TRUE_EXT[k]) <= n_sd * sd, (k, got[k], sd)
     worst = max(e["worst"] for e in V.predict(fit.parameters, val).values())
-    paper = calibrate(**fresh, max_points=40)
+    paper = calibrate(**cal, max_points=40)
     worst_paper = max(e["worst"] for e in V.predict(paper.parameters, val).values())
     assert worst < 0.06 and worst < 0.6 * worst_paper
 

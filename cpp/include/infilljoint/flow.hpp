@@ -78,6 +78,10 @@ struct ModeFlow {
     // eq. 13 column by column: col_j (P+ w+_j + P- w-_j), w+- = (d_j +- d_j^2/|d|)/2.
     Flow f;
     f.du = du;
+    // Below the line, forward shear dilates plastically at D(x) (the
+    // dilatancy extension, docs/theory.md): eq. 13 acts on the elastic part
+    // du_e = du + D dgamma' of the normal increment; du stays the total.
+    if (md != Mode::line) du += l.L.plastic_dilatancy(l.x) * std::max(dg, 0.0);
     const double n = std::hypot(dg, du);
     if (n == 0.0) return f;
     // (d +- |d| (|d|/n))/2 rather than (d +- d^2/n)/2: exactly 0 on the

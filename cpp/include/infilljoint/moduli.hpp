@@ -29,6 +29,11 @@ struct Law {
   double N_line;   // N_gamma^+ on the line: d r_n N_uf (sigma/sigma_ref)^n
   double t_sigma;  // d(sigma t)/dsigma: slope of the line in the (sigma, tau) plane
   double t_slide;  // d(sigma t)/dslide (<= 0: softening with sliding)
+  double t_cs;     // tan(phi(sigma)): the critical-state line (t at zero dilatancy)
+  double D_slope;  // b / beta: plastic dilatancy rate per unit of x above t_cs, below the line (0: off)
+  // Plastic dilatancy rate -du_p/dgamma' of forward shear at ratio x below
+  // the line (Rowe/Taylor's rule inverted: x = t_cs + beta D), 0 when off.
+  double plastic_dilatancy(double x) const noexcept { return D_slope > 0.0 && x > t_cs ? D_slope * (x - t_cs) : 0.0; }
 };
 
 // Constants of the explicit kernels (explicit.hpp), derived once when the
@@ -82,7 +87,7 @@ struct Model {
     stress_scale = p.sigma_ref;
     length_scale = p.sigma_ref / p.N_u0;
     extended = p.extended();
-    paper = Law{t, p.G_gamma0, p.G_gammaf, 0.0, t, 0.0};
+    paper = Law{t, p.G_gamma0, p.G_gammaf, 0.0, t, 0.0, t, 0.0};
     explicit_constants.set(p, t, tc, inv_f_norm, log_base, inv_sigma_ref_n);
     explicit_constants.scalar_only = extended;  // the kernels implement the paper's moduli only
     return Status::ok;
@@ -111,6 +116,8 @@ struct Model {
     L.N_line = d * p.normal_unload_ratio * p.N_uf * normal_factor(s);
     L.t_sigma = L.t + s * dtphi;
     L.t_slide = -s * p.stress_dilatancy * d / p.dilatancy_slide;
+    L.t_cs = tphi;
+    L.D_slope = p.dilatancy_below_line > 0.0 ? p.dilatancy_below_line / p.stress_dilatancy : 0.0;
     return L;
   }
 
@@ -233,16 +240,22 @@ inline ModuliPair moduli(const Model &m, double tau, double sigma, double slide 
 }
 
 // Eq. 13 evaluated once at (tau, sigma): no substepping, no projection.
+// With the dilatancy below the line, eq. 13 takes the elastic part
+// du + D(x) dgamma' of the normal increment (docs/theory.md).
 inline Vector2 increment(const Model &m, double tau, double sigma, double dgamma, double du,
                          double slide = 0.0) noexcept {
   const double o = orientation(tau, dgamma);
   const Law L = m.law(sigma, slide);
   const double x = m.ratio(o * tau, sigma, L);
-  ModuliPair P = oriented_moduli(m, m.zone_of(x, L.t), x, L);
+  const Zone z = m.zone_of(x, L.t);
+  ModuliPair P = oriented_moduli(m, z, x, L);
   const double k = m.normal_factor(sigma);
   P.plus(1, 1) *= k;
   P.minus(1, 1) *= k;
-  const Vector2 r = eq13(P, o * dgamma, du);
+  const double dg = o * dgamma;
+  // below the line, forward shear's plastic dilatancy leaves eq. 13 the elastic part du_e = du + D dgamma'
+  const double du_e = z == Zone::line ? du : du + L.plastic_dilatancy(x) * std::max(dg, 0.0);
+  const Vector2 r = eq13(P, dg, du_e);
   return {o * r(0), r(1)};
 }
 

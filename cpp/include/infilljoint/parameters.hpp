@@ -43,10 +43,12 @@ struct Parameters {
   double line_dilatancy = 0.0;      // d0: dilatancy rate -du/dgamma on the line at zero sliding
   double dilatancy_slide = 1.0;     // sliding on the line over which d decays by e (mm)
   double stress_dilatancy = 1.0;    // beta of tan(phi_mob) = tan(phi_cs) + beta d (Taylor: 1)
+  double dilatancy_below_line = 0.0;  // b: plastic dilatancy b (x - tan phi(sigma))/beta below the line
 
   // True when any extension is on (the model then takes the extended formulas).
   bool extended() const noexcept {
-    return dphi_deg != 0.0 || G_gamma0_exponent != 0.0 || G_gammaf_exponent != 0.0 || line_dilatancy != 0.0;
+    return dphi_deg != 0.0 || G_gamma0_exponent != 0.0 || G_gammaf_exponent != 0.0 || line_dilatancy != 0.0 ||
+           dilatancy_below_line != 0.0;
   }
 
   double tan_phi() const noexcept { return std::tan(phi_deg * pi / 180.0); }
@@ -95,6 +97,7 @@ inline constexpr ParameterField parameter_fields[] = {
     {"line_dilatancy", &Parameters::line_dilatancy, "-", "extension: dilatancy rate -du/dgamma on the line at zero sliding (0: off)"},
     {"dilatancy_slide", &Parameters::dilatancy_slide, "length", "extension: sliding on the line over which the dilatancy decays by e"},
     {"stress_dilatancy", &Parameters::stress_dilatancy, "-", "extension: beta of tan(phi_mob) = tan(phi(sigma)) + beta d"},
+    {"dilatancy_below_line", &Parameters::dilatancy_below_line, "-", "extension: plastic dilatancy b (x - tan(phi(sigma)))/beta in forward shear below the line (0: off)"},
 };
 inline constexpr std::size_t parameter_count = sizeof(parameter_fields) / sizeof(parameter_fields[0]);
 
@@ -138,6 +141,10 @@ inline Status validate(const Parameters &p, const char **bad_field = nullptr,
   if (!(p.line_dilatancy >= 0.0 && p.line_dilatancy <= 2.0)) return fail("line_dilatancy", "must lie in [0, 2]");
   if (!(p.dilatancy_slide > 0.0)) return fail("dilatancy_slide", "must be > 0");
   if (!(p.stress_dilatancy >= 0.0 && p.stress_dilatancy <= 10.0)) return fail("stress_dilatancy", "must lie in [0, 10]");
+  if (!(p.dilatancy_below_line >= 0.0 && p.dilatancy_below_line <= 1.0))
+    return fail("dilatancy_below_line", "must lie in [0, 1]");
+  if (p.dilatancy_below_line > 0.0 && !(p.stress_dilatancy > 0.0))
+    return fail("stress_dilatancy", "must be > 0 when dilatancy_below_line > 0 (the rate divides by it)");
   return Status::ok;
 }
 
