@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import infilljoint as ij
-from infilljoint.calibration import calibrate
+from infilljoint.calibration import EXTENSIONS, calibrate
 from infilljoint.data import load_dataset, load_path
 from infilljoint.replay import history_state as replay_history
 from infilljoint.replay import replay
@@ -19,7 +19,7 @@ TRUE = dict(N_gamma0=2.8, N_gamma_dil=3.0, G_gamma0=4.2, G_gammaf=1.0, N_u0=22.0
             G_u_max_plus=4.5, G_u_max_minus=15.0, phi_deg=31.0, phi_c_deg=11.0)
 #: the same with every extension on (the synthetic round trip of the extended relation)
 TRUE_EXT = dict(TRUE, G_u_max_minus=6.0, dphi_deg=3.0, G_gamma0_exponent=0.3, G_gammaf_exponent=0.15,
-                line_dilatancy=0.3, dilatancy_slide=1.5, stress_dilatancy=0.5)
+                line_dilatancy=0.3, dilatancy_slide=1.5, stress_dilatancy=0.5, dilatancy_below_line=0.6)
 NOISE = 0.005  # x the range of each quantity on its path
 POINTS = 25
 
@@ -230,27 +230,26 @@ def test_extended_round_trip(tmp_path):
     """Data of the extended relation (the deck's legs, 1 % noise): calibrate
     with extended=True from a perturbed start on every calibration leg, the
     CTD legs after the CNL shears included (their start on a softened line
-    comes from the replayed history), gives the parameters back: each
-    within 3 of its standard deviations (the three dilatancy parameters,
-    correlated with each other, within 4). The fit predicts the validation
-    legs far better than the paper's relation fitted to the same legs."""
+    comes from the replayed history), gives the parameters back, each
+    within 3 of its standard deviations (seen: within 1), and predicts the
+    validation legs to the noise level, far better than the paper's
+    relation fitted to the same legs."""
     p = ij.Parameters(**TRUE_EXT)
     d = synthetic_dataset(tmp_path / "data", p, noise=0.01, points=40)
     cal, val = V.split(load_dataset(d))
     assert any(q.parent and q.parent[0].kind == "CNL" for q in cal["ctd"])
     start = dict(TRUE_EXT, dphi_deg=2.0, G_gamma0_exponent=0.2, line_dilatancy=0.4, dilatancy_slide=2.5,
-                 stress_dilatancy=0.3)
+                 stress_dilatancy=0.3, dilatancy_below_line=0.4)
     fit = calibrate(**cal, start=start, extended=True, max_points=40)
     got = fit.parameters.to_dict()
-    for k, n_sd in (("dphi_deg", 3), ("G_gamma0_exponent", 3), ("phi_deg", 3), ("line_dilatancy", 4),
-                    ("dilatancy_slide", 4), ("stress_dilatancy", 4)):
+    for k in ("phi_deg",) + EXTENSIONS:
         sd = fit.uncertainty[k]
-        assert math.isfinite(sd) and sd < 0.5 * abs(TRUE_EXT[k]), k
-        assert abs(got[k] - TRUE_EXT[k]) <= n_sd * sd, (k, got[k], sd)
+        assert math.isfinite(sd) and sd < 0.1 * abs(TRUE_EXT[k]), k
+        assert abs(got[k] - TRUE_EXT[k]) <= 3 * sd, (k, got[k], sd)
     worst = max(e["worst"] for e in V.predict(fit.parameters, val).values())
     paper = calibrate(**cal, max_points=40)
     worst_paper = max(e["worst"] for e in V.predict(paper.parameters, val).values())
-    assert worst < 0.06 and worst < 0.6 * worst_paper
+    assert worst < 0.03 and worst < 0.2 * worst_paper
 
 
 def test_top_level_bounds_and_weights(data):
