@@ -58,8 +58,8 @@ def history_state(path: PathData, p, tol: float = 1e-6) -> tuple:
     if path.parent is None or not (p.line_dilatancy > 0.0 or path.sigma[0] <= 0.0):
         return (0.0, 0.0)
     parent, cut = path.parent
-    key = (tuple(p.to_dict().values()), parent.name, cut, tol)
-    hit = _history_cache.get(key)
+    key = (tuple(p.to_dict().values()), id(parent), cut, tol)
+    hit = _history_cache.get(key, (None,))[0]
     if hit is None:
         st = start_state(parent, p, tol)
         _g, _u, _t, _s, fin, _st = _core.drive(p, [_leg(parent.kind, cut, parent.stiffness)._leg()],
@@ -67,7 +67,7 @@ def history_state(path: PathData, p, tol: float = 1e-6) -> tuple:
         hit = (float(fin.opening), float(fin.slide))
         if len(_history_cache) >= HISTORY_CACHE_SIZE:
             _history_cache.clear()
-        _history_cache[key] = hit
+        _history_cache[key] = (hit, parent)  # the parent held: its id is not reused while cached
     return hit
 
 
