@@ -76,12 +76,18 @@ int main() {
   if (ext.set(q) != Status::ok) return 2;
   const double extended = median_ns([&](std::vector<State> &st) {
     step_batch(ext, st.size(), st.data(), s.dg.data(), s.du.data(), tol, nullptr); }, s, rounds);
+  Model below;
+  q.dilatancy_below_line = 0.8;
+  if (below.set(q) != Status::ok) return 2;
+  const double with_below = median_ns([&](std::vector<State> &st) {
+    step_batch(below, st.size(), st.data(), s.dg.data(), s.du.data(), tol, nullptr); }, s, rounds);
 #endif
   std::printf("%-52s %10s %8s\n", "step_batch, 1e5 contacts, tol 1e-6", "median ns", "x paper");
   std::printf("%-52s %10.2f %8.2f\n", "paper's relation (extensions off, fast path)", fast, 1.0);
   std::printf("%-52s %10.2f %8.2f\n", "paper's relation, scalar step per contact", scalar, scalar / fast);
 #ifndef IJ_PAPER_ONLY
-  std::printf("%-52s %10.2f %8.2f\n", "extended relation (all on: scalar step)", extended, extended / fast);
+  std::printf("%-52s %10.2f %8.2f\n", "extended relation (line extensions on: scalar step)", extended, extended / fast);
+  std::printf("%-52s %10.2f %8.2f\n", "  + dilatancy below the line (b = 0.8)", with_below, with_below / fast);
 #endif
   return 0;
 }
