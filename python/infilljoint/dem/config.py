@@ -52,6 +52,9 @@ class Config:
     skin_factor: float = 0.25          # neighbour skin / smallest radius
     # loading
     inertial_number: float = 1.5e-3    # target I at sigma0 for shear legs
+    inertial_number_low: float = 0.0   # target I of the shear legs from sigma0 <= low_stress_MPa
+                                       # (and so of the CTD legs, see ctd_rate_factor); 0: inertial_number
+    low_stress_MPa: float = 1.0
     ctd_rate_factor: float = 0.1       # CTD closing speed / shear speed at 1 MPa
     sigma0_list: tuple = (1.0, 5.0, 10.0, 20.0)      # MPa
     ctd_max: float = 20.0              # MPa

@@ -49,11 +49,13 @@ def build_plan(cfg: Config, dv: dict, H: float, lam: float = 1.0, only=None):
     Displacement targets are given in the paper's (scaled) mm and divided by
     the length scale ``lam`` to get DEM metres; ``only='virgin'`` returns the
     virgin branch alone, ``only='rest'`` everything else."""
-    I = cfg.inertial_number
     rho = cfg.density
     d = dv["d_mean"]
 
     def v_shear(sig_MPa):
+        # the loose gouge needs a slower shear at low stress to stay quasi-static
+        low = cfg.inertial_number_low > 0 and sig_MPa <= cfg.low_stress_MPa
+        I = cfg.inertial_number_low if low else cfg.inertial_number
         gdot = I / (d * math.sqrt(rho / (sig_MPa * 1e6)))
         return gdot * H
 
@@ -148,8 +150,8 @@ def build_plan(cfg: Config, dv: dict, H: float, lam: float = 1.0, only=None):
                                   sorted(set(list(cfg.sigma0_list) + [s]))}}
 
 
-def write_branch_driver(cfg, branch: Branch, work: Path, common: dict,
-                        servo_gains):
+def branch_driver_text(cfg, branch: Branch, common: dict, servo_gains) -> str:
+    """The LIGGGHTS driver of one branch (its variables, then the deck files)."""
     lines = [driver_vars(dict(common, restart_in=branch.restart_in)),
              "include ${dem_dir}/branch.in\n"]
     if "_g" in branch.restart_in:
@@ -161,10 +163,8 @@ def write_branch_driver(cfg, branch: Branch, work: Path, common: dict,
     for leg in branch.legs:
         last_part[leg.name] = leg.part
     for leg in branch.legs:
-        raw = f"raw_{leg.name}_{leg.part}.txt"
-        (work / raw).unlink(missing_ok=True)
         p = dict(leg.params)
-        v = {"leg": f"{leg.name}:{leg.part}", "raw_file": raw,
+        v = {"leg": f"{leg.name}:{leg.part}", "raw_file": raw_name(leg),
              "nout": cfg.nout, "chunk": cfg.chunk}
         if leg.kind == "CTD":
             v.update(v_comp=p["v_comp"], dir=p["dir"], sig_stop=p["sig_stop"])
@@ -178,9 +178,36 @@ def write_branch_driver(cfg, branch: Branch, work: Path, common: dict,
             lines.append(driver_vars(v) + "include ${dem_dir}/leg_shear.in\n")
         if leg.restart_out:
             lines.append(f"write_restart {leg.restart_out}\n")
+    return "".join(lines)
+
+
+def raw_name(leg: Leg) -> str:
+    return f"raw_{leg.name}_{leg.part}.txt"
+
+
+def write_branch_driver(cfg, branch: Branch, work: Path, common: dict,
+                        servo_gains):
+    """Writes the branch's driver and removes the raw files it will rewrite."""
+    for leg in branch.legs:
+        (work / raw_name(leg)).unlink(missing_ok=True)
     path = work / f"br_{branch.name}.in"
-    path.write_text("".join(lines))
+    path.write_text(branch_driver_text(cfg, branch, common, servo_gains))
     return path
+
+
+def branch_finished(cfg, branch: Branch, work: Path, common: dict, servo_gains) -> bool:
+    """True if an earlier run in `work` ran this very branch to its end: the
+    same driver text (every setting and velocity), an end marker for every
+    leg on its screen, every raw file and restart it writes present."""
+    drv, scr = work / f"br_{branch.name}.in", work / f"br_{branch.name}.screen"
+    if not (drv.is_file() and scr.is_file()):
+        return False
+    if drv.read_text() != branch_driver_text(cfg, branch, common, servo_gains):
+        return False
+    screen = scr.read_text(errors="replace")
+    return all(f"LEGEND {leg.name}:{leg.part}" in screen and (work / raw_name(leg)).is_file()
+               and (not leg.restart_out or (work / leg.restart_out).is_file())
+               for leg in branch.legs)
 
 
 def with_prerequisites(branches, names):

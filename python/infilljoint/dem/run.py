@@ -21,7 +21,7 @@ from .collect import collect, read_leg
 from .config import SAMPLE_FIELDS, Config, derived, stiffness_matrices
 from .liggghts import (INSTALL_HINT, LiggghtsError, deck_dir, find_liggghts, liggghts_version,
                        owned_processes, run_jobs, run_liggghts, wait)
-from .plan import build_plan, driver_vars, with_prerequisites, write_branch_driver
+from .plan import branch_finished, build_plan, driver_vars, with_prerequisites, write_branch_driver
 from .report import length_scale, quasi_static_report, summary
 from .sample import generate_sample, parse_state, prepare_figures, write_props
 
@@ -29,9 +29,18 @@ SAMPLE_RECORD = "sample.json"     # in OUT/work: the settings the prepared sampl
 SAMPLE_RESTARTS = ("released.restart", "virgin.restart")
 
 
-def _run_branches(exe, cfg, branches, work, common, gains, np_procs, jobs, quiet, times):
-    jl = [(b.name, write_branch_driver(cfg, b, work, common, gains), b.after)
-          for b in branches]
+def _run_branches(exe, cfg, branches, work, common, gains, np_procs, jobs, quiet, times,
+                  resume=False):
+    """Runs the branches; with `resume`, a branch an earlier run finished with
+    the same driver is kept (its outputs are reused, its wall time from its files)."""
+    jl = []
+    for b in branches:
+        if resume and branch_finished(cfg, b, work, common, gains):
+            drv, scr = work / f"br_{b.name}.in", work / f"br_{b.name}.screen"
+            times[b.name] = max(scr.stat().st_mtime - drv.stat().st_mtime, 0.0)
+            print(f"[{b.name}] reusing the finished branch of the earlier run", flush=True)
+            continue
+        jl.append((b.name, write_branch_driver(cfg, b, work, common, gains), b.after))
     run_jobs(exe, jl, work, np_procs, jobs, quiet, times)
 
 
@@ -185,7 +194,8 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
     print(f"phase 2/3: virgin CTD (gouge thickness {H * 1e3:.2f} mm, "
           f"plate {S * 1e6:.1f} mm^2)", flush=True)
     times = {}
-    _run_branches(exe, cfg, virgin, work, common, gains, np_procs, 1, quiet, times)
+    _run_branches(exe, cfg, virgin, work, common, gains, np_procs, 1, quiet, times,
+                  resume and not only_branches)
     got = read_leg(work, [leg for leg in virgin[0].legs if leg.name == "ctd_virgin_load"])
     if got is None:
         raise LiggghtsError(f"virgin CTD: no raw output in {work}")
@@ -199,7 +209,8 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
         rest = with_prerequisites(rest, only_branches)
     print(f"phase 3/3: {len(rest)} branches of loading paths, {jobs} at a time",
           flush=True)
-    _run_branches(exe, cfg, rest, work, common, gains, np_procs, jobs, quiet, times)
+    _run_branches(exe, cfg, rest, work, common, gains, np_procs, jobs, quiet, times,
+                  resume and not only_branches)
     branches = virgin + all_rest
     index, series = collect(branches, work, out, lam)
     qs = quasi_static_report(cfg, dv, H, series, work)
