@@ -195,6 +195,50 @@ def test_resume_refuses_other_sample_settings(tmp_path, capsys):
     assert "gamma_max" in capsys.readouterr().err
 
 
+def _branches_run(calls: Path) -> list:
+    """Names of the branch drivers LIGGGHTS was started on, in order."""
+    return [m for line in calls.read_text().splitlines()
+            for m in line.split() if m.startswith("br_") and m.endswith(".in")]
+
+
+def test_resume_keeps_finished_branches_with_the_same_driver(fake, tmp_path, capsys):
+    """A killed run resumed: the branches it finished with the same settings are
+    reused (not re-run), the unfinished and the changed ones run again."""
+    out = tmp_path / "out"
+    assert _run(["--keep-work"], out) == 0
+    first = _branches_run(fake)
+    assert "br_virgin.in" in first and "br_cnl_sigma01.in" in first and "br_cnl_sigma05.in" in first
+    csv = (out / "cnl_sigma01.csv").read_text()
+    # the run was killed in the middle of cnl_sigma01: its end marker never came
+    scr = out / "work" / "br_cnl_sigma01.screen"
+    scr.write_text(scr.read_text().replace("LEGEND cnl_sigma01:0", "PROGRESS"))
+    fake.unlink()
+    assert _run(["--resume", "--keep-work"], out) == 0
+    assert _branches_run(fake) == ["br_cnl_sigma01.in"]
+    assert (out / "cnl_sigma01.csv").read_text() == csv
+    # a faster shear above low_stress_MPa, the low-stress speed held: the
+    # virgin CTD (at a fraction of the 1 MPa speed) and the 1 MPa shears are kept
+    fake.unlink()
+    assert _run(["--resume", "--keep-work", "--set", "inertial_number=3e-3",
+                 "--set", "inertial_number_low=2e-3"], out) == 0
+    rerun = _branches_run(fake)
+    assert "br_virgin.in" not in rerun and "br_cnd_sigma01.in" not in rerun
+    assert "br_cnd_sigma05.in" in rerun and "br_ratecheck_cnl_sigma05_half.in" in rerun
+    assert "reusing the finished branch" in capsys.readouterr().out
+
+
+def test_low_stress_inertial_number_sets_the_low_stress_and_ctd_speeds():
+    from infilljoint.dem.config import derived
+    from infilljoint.dem.plan import build_plan
+
+    base = Config.smoke_config()
+    slow = Config.smoke_config(inertial_number_low=0.5 * base.inertial_number)
+    v = [build_plan(c, derived(c), 0.01, 1.0)[1] for c in (base, slow)]
+    assert v[1]["v_shear"]["1"] == pytest.approx(0.5 * v[0]["v_shear"]["1"], rel=1e-14)
+    assert v[1]["v_shear"]["5"] == v[0]["v_shear"]["5"]
+    assert v[1]["v_comp"] == pytest.approx(0.5 * v[0]["v_comp"], rel=1e-14)
+
+
 # ---------------------------------------------------------------- collect
 
 @pytest.mark.usefixtures("fake")

@@ -132,6 +132,9 @@ class Config:
             v = getattr(self, k)
             if not isinstance(v, int) or v < 1:
                 raise Refusal(f"{k} (--set): must be an integer >= 1, got {v!r}")
+        if not self.inertial_number > 0 or not self.inertial_number_low >= 0:
+            raise Refusal(f"inertial_number (--set) must be > 0 and inertial_number_low >= 0 (0: the same), "
+                          f"got {self.inertial_number!r}, {self.inertial_number_low!r}")
         if not all(r > 0 for r in self.radii) or not self.sigma0_list:
             raise Refusal("radii, sigma0_list (--set): radii must be > 0 and sigma0_list not empty")
 
