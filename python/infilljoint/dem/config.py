@@ -52,6 +52,9 @@ class Config:
     skin_factor: float = 0.25          # neighbour skin / smallest radius
     # loading
     inertial_number: float = 1.5e-3    # target I at sigma0 for shear legs
+    inertial_number_low: float = 0.0   # target I of the shear legs from sigma0 <= low_stress_MPa
+                                       # (and so of the CTD legs, see ctd_rate_factor); 0: inertial_number
+    low_stress_MPa: float = 1.0
     ctd_rate_factor: float = 0.1       # CTD closing speed / shear speed at 1 MPa
     sigma0_list: tuple = (1.0, 5.0, 10.0, 20.0)      # MPa
     ctd_max: float = 20.0              # MPa
@@ -129,6 +132,9 @@ class Config:
             v = getattr(self, k)
             if not isinstance(v, int) or v < 1:
                 raise Refusal(f"{k} (--set): must be an integer >= 1, got {v!r}")
+        if not self.inertial_number > 0 or not self.inertial_number_low >= 0:
+            raise Refusal(f"inertial_number (--set) must be > 0 and inertial_number_low >= 0 (0: the same), "
+                          f"got {self.inertial_number!r}, {self.inertial_number_low!r}")
         if not all(r > 0 for r in self.radii) or not self.sigma0_list:
             raise Refusal("radii, sigma0_list (--set): radii must be > 0 and sigma0_list not empty")
 
