@@ -54,3 +54,8 @@ add_test(NAME c_tangent COMMAND test_c_tangent)
 add_executable(test_explicit cpp/test_explicit.cpp)
 target_link_libraries(test_explicit PRIVATE infilljoint)
 add_test(NAME explicit COMMAND test_explicit)
+
+# The 3D step on a curved path against an unsplit RK4 reference (tests/cpp/test_joint3d.cpp).
+add_executable(test_joint3d cpp/test_joint3d.cpp)
+target_link_libraries(test_joint3d PRIVATE infilljoint)
+add_test(NAME joint3d COMMAND test_joint3d)

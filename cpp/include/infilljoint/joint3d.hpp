@@ -84,9 +84,22 @@ namespace detail3d {
 // |sin| of the angle between tau and dgamma below which they count as aligned.
 constexpr double aligned_sine = 1e-13;
 
+// GCC (12) compiles a 2D rotation, a complex product, with its SLP pattern
+// into fused multiply-add-subtract instructions when the target has FMA,
+// -ffp-contract=off notwithstanding, and only where its inlining lets the
+// pattern form: ij_step3d in a -march=native build (C ABI) then differed in
+// the last bits from the batch kernel's fallback (the same source in
+// another translation unit). Kept out of that pass (and, by the attribute,
+// out of line), the rotation rounds as written everywhere.
+#if defined(__GNUC__) && !defined(__clang__)
+#define INFILLJOINT_AS_WRITTEN __attribute__((optimize("no-tree-slp-vectorize")))
+#else
+#define INFILLJOINT_AS_WRITTEN
+#endif
+
 // Rotation flow over an increment a = (a1, a2): tau turns towards a at the
 // rate G_gamma0 |a_perp| / |tau|, |tau| fixed. Closed form.
-inline void rotate(const Model &m, State3D &s, double a1, double a2) noexcept {
+INFILLJOINT_AS_WRITTEN inline void rotate(const Model &m, State3D &s, double a1, double a2) noexcept {
   const double T = std::hypot(s.tau1, s.tau2);
   const double A = std::hypot(a1, a2);
   if (T == 0.0 || A == 0.0) return;
@@ -154,15 +167,60 @@ inline Status strang(const Model &m, State3D &s, const Control3D &c, double h, c
   return Status::ok;
 }
 
+// Richardson extrapolation of the step doubling: with a one Strang step of
+// h and b two of h/2 from the same state w, (4 b - a) / 3 cancels the h^3
+// term of the local error (the splitting is second order). Accepting b
+// itself left a local error of ~tol/3 per substep, which summed over the
+// substeps of a curved path (the error of a 2D-like contraction is damped,
+// that of the direction of tau is not) to 1700 tol at tol 1e-10. Where the
+// linear combination is not a state (open, at sigma = 0, sigma <= 0) b is
+// kept. Its |tau| is then bounded as the pieces bound it: not past the line
+// (by O(angle(a, b)^2) when both are on it), and not back past |tau_w| when
+// both pieces moved |tau| away from it the same way (the combination could,
+// where |tau| changes by less than their difference). Returns what was done,
+// which the tangent replays.
+enum class Extrapolation : unsigned char { kept, extrapolated, held, clipped };
+
+inline Extrapolation extrapolate(const Model &m, const State3D &w, const State3D &a, State3D &b) noexcept {
+  if (a.opening > 0.0 || b.opening > 0.0 || !(a.sigma > 0.0) || !(b.sigma > 0.0)) return Extrapolation::kept;
+  const double third = 1.0 / 3.0;
+  State3D c = b;
+  c.tau1 = b.tau1 + third * (b.tau1 - a.tau1);
+  c.tau2 = b.tau2 + third * (b.tau2 - a.tau2);
+  c.sigma = b.sigma + third * (b.sigma - a.sigma);
+  c.u = b.u + third * (b.u - a.u);
+  c.slide = std::max(w.slide, b.slide + third * (b.slide - a.slide));
+  const double T = std::hypot(c.tau1, c.tau2);
+  if (!(c.sigma > 0.0) || T == 0.0) return Extrapolation::kept;
+  const double Tw = std::hypot(w.tau1, w.tau2), Ta = std::hypot(a.tau1, a.tau2), Tb = std::hypot(b.tau1, b.tau2);
+  const double limit = m.law(c.sigma, c.slide).t * c.sigma;
+  Extrapolation r = Extrapolation::extrapolated;
+  double L = T;
+  if ((Ta >= Tw && Tb >= Tw && T < Tw) || (Ta <= Tw && Tb <= Tw && T > Tw)) { L = Tw; r = Extrapolation::held; }
+  if (L > limit) {
+    L = limit;
+    c.flags |= flag_sliding;
+    r = Extrapolation::clipped;
+  }
+  if (L != T) {
+    const double k = L / T;
+    c.tau1 *= k;
+    c.tau2 *= k;
+  }
+  b = c;
+  return r;
+}
+
 }  // namespace detail3d
 
 // Optional observer of a 3D increment (tangent.hpp replays the pieces it
 // reports with sensitivities): the single 2D step of an aligned increment, or
-// each accepted substep (two Strang steps of h/2) from the state w.
+// each accepted substep from the state w (two Strang steps of h/2, with x:
+// extrapolated with the one Strang step of h).
 struct Step3DObserver {
   virtual ~Step3DObserver() = default;
   virtual void aligned(const State3D &w) = 0;
-  virtual void substep(const State3D &w, double h) = 0;
+  virtual void substep(const State3D &w, double h, detail3d::Extrapolation x) = 0;
 };
 
 // One finite 3D increment with error control tol. `s` changes only on success.
@@ -184,7 +242,8 @@ inline Status advance3d(const Model &m, State3D &s, const Control3D &c, double t
     if (observer) observer->aligned(w);
     if (const Status st = detail3d::along(m, w, c, 1.0, opt, stats); st != Status::ok) return st;
   } else {
-    // Step doubling of a second-order splitting: the estimate is of order 2.
+    // Step doubling of a second-order splitting: the estimate is of order 2
+    // (that of the one step a), the result the extrapolated one.
     const StepController control{2};
     double p = 0.0, h = 1.0;
     long n = 0;
@@ -195,7 +254,27 @@ inline Status advance3d(const Model &m, State3D &s, const Control3D &c, double t
       // change of tau per substep to a quarter of |tau| (floored at the error
       // scale), which resolves the turn of tau as it passes near zero.
       const double Tw = std::hypot(w.tau1, w.tau2);
-      if (Tw > 0.0) h = std::min(h, 0.25 * std::max(Tw, tol * m.stress_scale) / (m.law(w.sigma, w.slide).G0 * G));
+      const double G0 = m.law(w.sigma, w.slide).G0;
+      if (Tw > 0.0) h = std::min(h, 0.25 * std::max(Tw, tol * m.stress_scale) / (G0 * G));
+      // At du = 0 the along increment dgamma . e changes sign where the
+      // rotation turns tau across the normal of dgamma (unloading,
+      // e . dgamma < 0, to loading): the rate has a kink there (eq. 13's
+      // weights at d = 0: G_gamma^- to G_gamma^+), which the Strang steps
+      // sample only at their midpoints (a crossing in the first quarter of a
+      // substep went unseen: 57 tol on a circular path). End the substep at
+      // the crossing, predicted with |tau| held (tan(psi/2) decays like
+      // exp(-G0 |dgamma| p / |tau|)); |tau| decreases while unloading, so the
+      // true crossing comes a little earlier and the next substep starts
+      // past it (a crossing closer than 1e-3 h is stepped over, its piece too
+      // short to matter). Not under mixed control: there (du follows) it put
+      // |tau| past the constant-normal-load asymptote by ~4e-10 whatever tol
+      // on the square path of tests/python/test_joint3d.py (not understood).
+      const double dot = c.dgamma1 * w.tau1 + c.dgamma2 * w.tau2;
+      if (!c.mixed && c.du == 0.0 && dot < 0.0 && G * Tw + dot > 0.0) {
+        const double tan_half = std::fabs(c.dgamma1 * w.tau2 - c.dgamma2 * w.tau1) / (G * Tw + dot);
+        const double cross = Tw * std::log(tan_half) / (G0 * G);
+        if (cross > 1e-3 * h) h = std::min(h, cross);
+      }
       const bool last = h >= 1.0 - p;
       if (last) h = 1.0 - p;
       State3D a = w, b = w;
@@ -209,7 +288,8 @@ inline Status advance3d(const Model &m, State3D &s, const Control3D &c, double t
                                  std::fabs(a.sigma - b.sigma) / tol_scale(tol, ss, w.sigma, b.sigma),
                                  std::fabs(a.u - b.u) / tol_scale(tol, ls, w.u, b.u)});
       if (e <= 1.0) {
-        if (observer) observer->substep(w, h);
+        const detail3d::Extrapolation x = detail3d::extrapolate(m, w, a, b);
+        if (observer) observer->substep(w, h, x);
         w = b;
         p = last ? 1.0 : p + h;
         h = control.after_accept(h, e);

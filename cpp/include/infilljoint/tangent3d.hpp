@@ -28,9 +28,14 @@ using Sens3 = Matrix3;
 struct PieceLog final : Step3DObserver {
   bool was_aligned = false;
   State3D start;
-  std::vector<std::pair<State3D, double>> substeps;
+  struct Piece {
+    State3D w;
+    double h;
+    Extrapolation x;
+  };
+  std::vector<Piece> substeps;
   void aligned(const State3D &w) override { was_aligned = true; start = w; }
-  void substep(const State3D &w, double h) override { substeps.emplace_back(w, h); }
+  void substep(const State3D &w, double h, Extrapolation x) override { substeps.push_back({w, h, x}); }
 };
 
 // rotate(m, s, a) with its derivative: S (tau rows) <- d(tau')/d(tau) S + d(tau')/d(a) da/dq,
@@ -168,10 +173,30 @@ inline Status step3d_tangent(const Model &m, State3D &s, double dgamma1, double 
     if (detail3d::along_sens(m, w, c, 1.0, tol, S, true) != Status::ok) return Status::too_many_substeps;
   } else {
     for (const auto &piece : log.substeps) {
-      State3D w = piece.first;
+      State3D b = piece.w;
+      const detail3d::Sens3 S0 = S;
       for (int half = 0; half < 2; ++half)
-        if (detail3d::strang_sens(m, w, c, 0.5 * piece.second, tol, S) != Status::ok)
-          return Status::too_many_substeps;
+        if (detail3d::strang_sens(m, b, c, 0.5 * piece.h, tol, S) != Status::ok) return Status::too_many_substeps;
+      if (piece.x == detail3d::Extrapolation::kept) continue;
+      // the extrapolation (4 b - a) / 3 and the scaling of its |tau|, if any
+      State3D a = piece.w;
+      detail3d::Sens3 Sa = S0;
+      if (detail3d::strang_sens(m, a, c, piece.h, tol, Sa) != Status::ok) return Status::too_many_substeps;
+      S = (4.0 * S - Sa) / 3.0;
+      if (piece.x != detail3d::Extrapolation::extrapolated) {
+        // |tau| set to L (the start's |tau|, or t sigma on the line):
+        // tau = tau_c L / |tau_c|
+        const Eigen::Vector2d tc((4.0 * b.tau1 - a.tau1) / 3.0, (4.0 * b.tau2 - a.tau2) / 3.0);
+        const double Tc = tc.norm();
+        const Eigen::Vector2d e = tc / Tc;
+        const Eigen::Vector2d ew = Eigen::Vector2d(piece.w.tau1, piece.w.tau2).normalized();
+        const bool held = piece.x == detail3d::Extrapolation::held;
+        const double L = held ? std::hypot(piece.w.tau1, piece.w.tau2) : m.t * (b.sigma + (b.sigma - a.sigma) / 3.0);
+        const Eigen::Matrix<double, 1, 3> dL = held ? (ew.transpose() * S0.topRows<2>()).eval() : (m.t * S.row(2)).eval();
+        const Eigen::Matrix<double, 2, 3> St =
+            (L / Tc) * (Eigen::Matrix2d::Identity() - e * e.transpose()) * S.topRows<2>() + e * dL;
+        S.topRows<2>() = St;
+      }
     }
   }
   D = (s.opening > 0.0 || s.sigma == 0.0) ? Matrix3::Zero() : S;
