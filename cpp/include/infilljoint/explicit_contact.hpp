@@ -31,16 +31,13 @@ namespace detail {
 // multiplies only the change of the moduli along an explicit-size increment,
 // so it enters the result as ~1e-14 |dsigma|, far below any tolerance.
 // exp(z) for |z| <= 1/8 by its Taylor polynomial of degree 8 (error < 2.1e-14).
+// (Estrin's scheme, as vmath::exp: the single-contact calls are bound by
+// the latency of these chains.)
 INFILLJOINT_INLINE double exp_small(double z) noexcept {
-  double p = 1.0 / 40320.0;
-  p = p * z + 1.0 / 5040.0;
-  p = p * z + 1.0 / 720.0;
-  p = p * z + 1.0 / 120.0;
-  p = p * z + 1.0 / 24.0;
-  p = p * z + 1.0 / 6.0;
-  p = p * z + 0.5;
-  p = p * z + 1.0;
-  return p * z + 1.0;
+  const double z2 = z * z, z4 = z2 * z2;
+  const double q = (0.5 + z * (1.0 / 6.0)) + z2 * (1.0 / 24.0 + z * (1.0 / 120.0)) +
+                   z4 * ((1.0 / 720.0 + z * (1.0 / 5040.0)) + z2 * (1.0 / 40320.0));
+  return 1.0 + (z + z2 * q);
 }
 // (1 + y)^n for |y| <= 1/32 by the binomial series to y^8 (error < 3e-14).
 // (Written out: a loop here would be an inner loop, which keeps GCC from
@@ -48,10 +45,9 @@ INFILLJOINT_INLINE double exp_small(double z) noexcept {
 INFILLJOINT_INLINE double pow1p_small(const ExplicitConstants &c, double y) noexcept {
   static_assert(ExplicitConstants::binomial_terms == 9, "the series below has 9 terms");
   const double *b = c.binom;
-  double p = b[8];
-  p = p * y + b[7]; p = p * y + b[6]; p = p * y + b[5]; p = p * y + b[4];
-  p = p * y + b[3]; p = p * y + b[2]; p = p * y + b[1];
-  return p * y + b[0];
+  const double y2 = y * y, y4 = y2 * y2;
+  const double q = (b[2] + y * b[3]) + y2 * (b[4] + y * b[5]) + y4 * ((b[6] + y * b[7]) + y2 * b[8]);
+  return b[0] + (y * b[1] + y2 * q);
 }
 // 1 / (1 + y) for |y| <= 1/32 to y^8 (error < 3e-14).
 INFILLJOINT_INLINE double inv1p_small(double y) noexcept {
@@ -152,10 +148,10 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
     frame_ok = (T2 > 0.0) | ((ts1 == 0.0) & (ts2 == 0.0));  // |tau| not below the normal range
     const bool by_tau = T2 > 0.0, by_a = A2 > 0.0;
     const double v1 = by_tau ? ts1 : (by_a ? dg1 : 1.0), v2 = by_tau ? ts2 : (by_a ? dg2 : 0.0);
-    const double V = std::sqrt(by_tau ? T2 : (by_a ? A2 : 1.0));
+    const double V2 = by_tau ? T2 : (by_a ? A2 : 1.0), V = std::sqrt(V2);
     T = by_tau ? V : 0.0;
     const double av = dg1 * v1 + dg2 * v2;  // g = av / V, |(g, dn)| = q / V
-    const double q = std::sqrt(av * av + dn * dn * (V * V));
+    const double q = std::sqrt(av * av + dn * dn * V2);  // (V2, not V * V: the two roots in parallel)
     nrm = q;
     const double q_safe = zero ? 1.0 : q;
     const double qV = q_safe * V, sm = s_safe * (lm + 1.0), prod = qV * sm;
@@ -183,13 +179,14 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
   // the rate of tau is e dT + G_gamma0 (a - g e).
   const double s1 = ev0.dsigma + s;
   const double tp1 = T + ev0.dtau;  // the along part alone: must not pass tau = 0
-  double T1 = tp1, r01 = 0.0, r02 = 0.0, t11 = 0.0, t12 = 0.0;
+  double T1 = tp1, T1sq = 0.0, r01 = 0.0, r02 = 0.0, t11 = 0.0, t12 = 0.0;
   if constexpr (D3) {
     const double ap1 = dg1 - g * e1, ap2 = dg2 - g * e2;
     r01 = e1 * ev0.dtau + c.G0 * ap1;
     r02 = e2 * ev0.dtau + c.G0 * ap2;
     t11 = ts1 + r01; t12 = ts2 + r02;
-    T1 = std::sqrt(t11 * t11 + t12 * t12);
+    T1sq = t11 * t11 + t12 * t12;
+    T1 = std::sqrt(T1sq);
     // the turn of tau per step within a quarter radian (as advance3d's
     // substeps), where the estimate is in its asymptotic regime
     const double lim = 0.25 * (T > tol * c.stress_scale ? T : tol * c.stress_scale);
@@ -228,7 +225,7 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
     if constexpr (D3) {
       // e1 = tau1/T1, g1 = a . e1, |(g1, dn)| = q1 / T1: one division
       const double av1 = dg1 * t11 + dg2 * t12;
-      const double q1 = std::sqrt(av1 * av1 + dn * dn * (T1 * T1));
+      const double q1 = std::sqrt(av1 * av1 + dn * dn * T1sq);
       const double q1s = zero ? 1.0 : q1, p1 = T1 * q1s;
       const bool p1_ok = (p1 >= DBL_MIN) & (p1 <= DBL_MAX);
       ok = ok & p1_ok;

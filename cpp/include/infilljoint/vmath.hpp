@@ -36,20 +36,18 @@ INFILLJOINT_INLINE double exp(double x) noexcept {
   const std::uint64_t kb = to_bits(kd);
   kd -= shifter;
   const double r = (x - kd * ln2_hi) - kd * ln2_lo;
-  double p = 1.0 / 6227020800.0;  // 1/13!
-  p = p * r + 1.0 / 479001600.0;
-  p = p * r + 1.0 / 39916800.0;
-  p = p * r + 1.0 / 3628800.0;
-  p = p * r + 1.0 / 362880.0;
-  p = p * r + 1.0 / 40320.0;
-  p = p * r + 1.0 / 5040.0;
-  p = p * r + 1.0 / 720.0;
-  p = p * r + 1.0 / 120.0;
-  p = p * r + 1.0 / 24.0;
-  p = p * r + 1.0 / 6.0;
-  p = p * r + 0.5;
-  p = p * r + 1.0;
-  p = p * r + 1.0;
+  // Taylor polynomial 1 + r + r^2 q(r), q with the coefficients 1/k!,
+  // k = 2..13, in Estrin's scheme: pairs, then pairs of pairs in r^2, r^4,
+  // r^8 -- a dependency chain of about 6 multiply-adds instead of Horner's
+  // 13: one contact per call is bound by the latency of this chain, the
+  // batch by its throughput (the same operation count). 1 + r last keeps
+  // the rounding of Horner's form.
+  const double r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
+  const double c23 = 0.5 + r * (1.0 / 6.0), c45 = 1.0 / 24.0 + r * (1.0 / 120.0);
+  const double c67 = 1.0 / 720.0 + r * (1.0 / 5040.0), c89 = 1.0 / 40320.0 + r * (1.0 / 362880.0);
+  const double cab = 1.0 / 3628800.0 + r * (1.0 / 39916800.0), ccd = 1.0 / 479001600.0 + r * (1.0 / 6227020800.0);
+  const double q = (c23 + r2 * c45) + r4 * (c67 + r2 * c89) + r8 * (cab + r2 * ccd);
+  const double p = 1.0 + (r + r2 * q);
   // the low bits of kb hold k (two's complement); 2^k has biased exponent k + 1023
   const std::uint64_t scale = (kb - to_bits(shifter) + 1023u) << 52;
   return p * from_bits(scale);
@@ -70,16 +68,12 @@ INFILLJOINT_INLINE void log_split(double x, double &m, double &e) noexcept {
 }
 INFILLJOINT_INLINE double log_join(double m, double e, double inv_m_plus_1) noexcept {
   const double s = (m - 1.0) * inv_m_plus_1, s2 = s * s;
-  double p = 1.0 / 21.0;
-  p = p * s2 + 1.0 / 19.0;
-  p = p * s2 + 1.0 / 17.0;
-  p = p * s2 + 1.0 / 15.0;
-  p = p * s2 + 1.0 / 13.0;
-  p = p * s2 + 1.0 / 11.0;
-  p = p * s2 + 1.0 / 9.0;
-  p = p * s2 + 1.0 / 7.0;
-  p = p * s2 + 1.0 / 5.0;
-  p = p * s2 + 1.0 / 3.0;
+  // sum of s2^k / (2k + 3), k = 0..9, in Estrin's scheme (as exp above)
+  const double s4 = s2 * s2, s8 = s4 * s4;
+  const double p01 = 1.0 / 3.0 + s2 * (1.0 / 5.0), p23 = 1.0 / 7.0 + s2 * (1.0 / 9.0);
+  const double p45 = 1.0 / 11.0 + s2 * (1.0 / 13.0), p67 = 1.0 / 15.0 + s2 * (1.0 / 17.0);
+  const double p89 = 1.0 / 19.0 + s2 * (1.0 / 21.0);
+  const double p = (p01 + s4 * p23) + s8 * ((p45 + s4 * p67) + s8 * p89);
   const double log_m = 2.0 * s + 2.0 * s * s2 * p;
   constexpr double ln2_hi = 6.93147180369123816490e-01, ln2_lo = 1.90821492927058770002e-10;
   return e * ln2_hi + (e * ln2_lo + log_m);
