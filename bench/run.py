@@ -302,6 +302,29 @@ def plot_wp3d(rows, img_dir):
     plt.close(fig)
 
 
+# What bounds an issue-12 target where this run does not meet it (by the
+# target's name; the numbers are in the table).
+BOUNDS = {
+    "ij_step /": "one contact per call is bound by the latency of one Heun step's dependency chain (a division "
+                 "and square roots, log -> exp -> moduli at the start, the end point's series, the error test), "
+                 "which the batch hides by stepping 8 contacts per vector and many in flight. The polynomials are "
+                 "evaluated in Estrin's scheme to shorten that chain (about 18 % off the one-contact step in a "
+                 "CPU-time microbenchmark of the header path); the rest is the relation's own arithmetic.",
+    "ij_step3d /": "as ij_step; the 3D step adds a second division and two square roots (the end point's frame) "
+                   "to the chain.",
+    "jmodel run()": "the plugin's own work per call (the host's state and units converted, the clone's "
+                    "properties read) on top of ij_step3d; not changed in this round.",
+    "ij_step_batch at increments 0.001": "about half the contacts need 4 to 16 explicit substeps at 1e-3 mm "
+                                         "(their Euler estimate grows like the square of the increment), and "
+                                         "each substep costs a full explicit step.",
+    "ij_step3d_batch at increments 0.001": "as in 2D; the 3D substeps also keep the turn of tau per substep "
+                                           "within a quarter radian.",
+    "structure of arrays": "not worked on in this round (the kernel's arithmetic per contact, not profiled).",
+    "arrays of ij_state": "not worked on in this round (the gather and scatter of each chunk between the host's "
+                          "states and the kernel's arrays, not profiled).",
+}
+
+
 def host_md(host, paths, targets):
     """The sections of performance.md measured through the installed C ABI."""
     L = []
@@ -315,6 +338,11 @@ def host_md(host, paths, targets):
     L.append("| target | limit | measured | | detail |\n|---|---|---|---|---|")
     for t in targets:
         L.append(f"| {t['target']} | <= {t['limit']:g} | {t['value']:.3g} | {t['met']} | {t['detail']} |")
+    missed = [(t["target"], why) for t in targets if t["met"] == "not met"
+              for key, why in BOUNDS.items() if t["target"].startswith(key)]
+    if missed:
+        L.append("\nWhat bounds the targets not met:\n")
+        L += [f"- {what}: {why}" for what, why in missed]
     n = host["portable"][0]["n"]
     L.append("\n## The calls hosts make (C ABI), portable build against native\n")
     L.append(f"{n} contacts (one contact per call: the first {P['ij_step, one contact per call']['n']}), the "
