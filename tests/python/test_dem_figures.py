@@ -81,33 +81,33 @@ def test_not_a_data_folder(tmp_path):
         figures.macro_figures(tmp_path)
 
 
-# ------------------------------------------------ the committed DEM data sets
+# ------------------------------------------------ the committed DEM data
 
 from test_dem_smoke import ROOT  # noqa: E402
 
-TUNED = ROOT / "data" / "dem_tuned"   # issue 9's full run of the tuned deck (docs/dem.md)
-MET_ON_TUNED = ("phi", "G_gamma0", "N_gamma0", "ctd_0.58")
-NOT_YET_ON_TUNED = ("ctd_0.07", "ctd_0.21", "ctd_0.35", "phi_c")
+DATA = ROOT / "data" / "dem"   # issue 9's full run of the Table 1 deck (docs/dem.md)
+MET = ("ctd_0.07", "ctd_0.21", "ctd_0.35", "ctd_0.58", "G_gamma0", "N_gamma0")
+NOT_YET = ("phi", "phi_c")
 
 
-@pytest.mark.parametrize("figure", MET_ON_TUNED)
-def test_tuned_run_meets_the_papers_figure(figure):
-    """Computed from the committed CSV files: the shear figures the tuned deck reaches."""
-    m = figures.misfits(figures.macro_figures(TUNED))
+@pytest.mark.parametrize("figure", MET)
+def test_committed_dem_meets_the_papers_figure(figure):
+    """Computed from the committed CSV files, within the tolerances of issue 9."""
+    m = figures.misfits(figures.macro_figures(DATA))
     assert abs(m[figure]) <= 1.0, (figure, m[figure])
 
 
-@pytest.mark.xfail(strict=True, reason="issue 9, open: the full-size tuned sample (solid fraction "
-                   "0.551) is looser than the small one; its virgin CTD is too convex and phi_c 18.6 deg")
-@pytest.mark.parametrize("figure", NOT_YET_ON_TUNED)
-def test_tuned_run_not_yet_meets_the_papers_figure(figure):
-    m = figures.misfits(figures.macro_figures(TUNED))
+@pytest.mark.xfail(strict=True, reason="issue 9, open: friction 32.5 deg (29 +- 3), "
+                   "phi_c 16.6 deg (12 +- 4)")
+@pytest.mark.parametrize("figure", NOT_YET)
+def test_committed_dem_not_yet_meets_the_papers_figure(figure):
+    m = figures.misfits(figures.macro_figures(DATA))
     assert abs(m[figure]) <= 1.0, (figure, m[figure])
 
 
-@pytest.mark.xfail(strict=True, reason="issue 9, open: servo rms 3.8 % at 1 MPa, rest relaxation "
-                   "21.7 % after the CNL at 5 MPa (shear too fast for the loose sample: rate halving 7 %)")
-def test_tuned_run_quasi_static_control():
-    f = figures.macro_figures(TUNED)
+@pytest.mark.xfail(strict=True, reason="issue 9, open: servo rms 3.1 % at 1 MPa, rest "
+                   "relaxation 11 % after the CNL at 5 MPa")
+def test_committed_dem_quasi_static_control():
+    f = figures.macro_figures(DATA)
     tol = features.PAPER_DEM_TOLERANCE
     assert f["servo_rms_max"] <= tol["servo_rms"] and f["rest_relaxation_max"] <= tol["rest_relaxation"]
