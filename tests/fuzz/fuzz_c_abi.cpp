@@ -6,6 +6,7 @@
 // Build and run: tests/fuzz/run.sh [seconds]
 #include <fuzzer/FuzzedDataProvider.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -60,7 +61,12 @@ double get(const ij_model *m, const char *name) {
 
 // Success must leave an admissible, finite state.
 void check_domain(const ij_model *m, const ij_state &s, const char *where) {
-  const double t = std::tan(get(m, "phi_deg") * 3.14159265358979323846 / 180.0);
+  // The largest friction coefficient of the model: tan(phi) with the paper's
+  // relation; the extensions lower phi with sigma (dphi_deg >= 0) and raise the
+  // line by beta d, d = d0 exp(-slide / dilatancy_slide) <= d0 (docs/theory.md).
+  const double d0 = get(m, "line_dilatancy");
+  const double d = d0 > 0.0 ? d0 * std::exp(-std::max(s.slide, 0.0) / get(m, "dilatancy_slide")) : 0.0;
+  const double t = std::tan(get(m, "phi_deg") * 3.14159265358979323846 / 180.0) + get(m, "stress_dilatancy") * d;
   if (!std::isfinite(s.tau) || !std::isfinite(s.sigma) || !std::isfinite(s.u) || !std::isfinite(s.gamma) ||
       !std::isfinite(s.opening))
     violation(where, 1);
