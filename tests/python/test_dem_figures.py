@@ -86,21 +86,16 @@ def test_not_a_data_folder(tmp_path):
 from test_dem_smoke import ROOT  # noqa: E402
 
 DATA = ROOT / "data" / "dem"   # issue 9's full run of the Table 1 deck (docs/dem.md)
-MET = ("ctd_0.07", "ctd_0.21", "ctd_0.35", "ctd_0.58", "G_gamma0", "N_gamma0")
-NOT_YET = ("phi", "phi_c")
+NOT_YET = pytest.mark.xfail(strict=True, reason="issue 9, open: friction 32.5 deg (29 +- 3), "
+                            "phi_c 16.6 deg (12 +- 4)")
+FIGURES = ["ctd_0.07", "ctd_0.21", "ctd_0.35", "ctd_0.58", "G_gamma0", "N_gamma0",
+           pytest.param("phi", marks=NOT_YET), pytest.param("phi_c", marks=NOT_YET)]
 
 
-@pytest.mark.parametrize("figure", MET)
+@pytest.mark.parametrize("figure", FIGURES)
 def test_committed_dem_meets_the_papers_figure(figure):
-    """Computed from the committed CSV files, within the tolerances of issue 9."""
-    m = figures.misfits(figures.macro_figures(DATA))
-    assert abs(m[figure]) <= 1.0, (figure, m[figure])
-
-
-@pytest.mark.xfail(strict=True, reason="issue 9, open: friction 32.5 deg (29 +- 3), "
-                   "phi_c 16.6 deg (12 +- 4)")
-@pytest.mark.parametrize("figure", NOT_YET)
-def test_committed_dem_not_yet_meets_the_papers_figure(figure):
+    """Computed from the committed CSV files, within the tolerances of issue 9
+    (strict xfail: the figures not met yet fail the suite the day they pass)."""
     m = figures.misfits(figures.macro_figures(DATA))
     assert abs(m[figure]) <= 1.0, (figure, m[figure])
 
