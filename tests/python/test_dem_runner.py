@@ -85,21 +85,26 @@ def test_failed_branch_terminates_the_others(tmp_path, monkeypatch):
     assert not any(_alive(p) for p in pids), pids
 
 
+def _one_job_script(work: Path, name: str, wrap: bool = False) -> str:
+    """A Python program that runs one branch `name` in `work` through run_jobs
+    (inside owned_processes() if `wrap`), for tests that need the runner as its own process."""
+    call = (f"run_jobs(os.environ['INFILLJOINT_LIGGGHTS'], [({name!r}, work / 'br_{name}.in', None)], "
+            "work, 1, 1, True, {})")
+    return textwrap.dedent(f"""
+        import os
+        from pathlib import Path
+        from infilljoint.dem.liggghts import owned_processes, run_jobs
+        work = Path({str(work)!r}); work.mkdir()
+        (work / "br_{name}.in").write_text("variable x equal 1\\n")
+    """) + (f"with owned_processes():\n    {call}\n" if wrap else call + "\n")
+
+
 @pytest.mark.usefixtures("fake")
 def test_sigterm_terminates_running_liggghts(tmp_path):
     """SIGTERM to the runner: its LIGGGHTS process groups are ended, exit code 143."""
     work = tmp_path / "work"
-    script = textwrap.dedent(f"""
-        import os, sys
-        from pathlib import Path
-        from infilljoint.dem.liggghts import owned_processes, run_jobs
-        work = Path({str(work)!r}); work.mkdir()
-        (work / "br_slow.in").write_text("variable x equal 1\\n")
-        with owned_processes():
-            run_jobs(os.environ["INFILLJOINT_LIGGGHTS"], [("slow", work / "br_slow.in", None)], work, 1, 1, True, {{}})
-    """)
     env = dict(os.environ, FAKE_SLEEP="br_slow")
-    proc = subprocess.Popen([sys.executable, "-c", script], env=env)
+    proc = subprocess.Popen([sys.executable, "-c", _one_job_script(work, "slow", wrap=True)], env=env)
     pids = _wait_for(work / "br_slow.pid")
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(30) == 128 + signal.SIGTERM
@@ -111,16 +116,8 @@ def test_sigterm_terminates_running_liggghts(tmp_path):
 def test_large_stderr_does_not_deadlock(tmp_path):
     """More than a pipe buffer (64 kB) of LIGGGHTS output: the run still finishes (output goes to files)."""
     work = tmp_path / "work"
-    script = textwrap.dedent(f"""
-        import os
-        from pathlib import Path
-        from infilljoint.dem.liggghts import run_jobs
-        work = Path({str(work)!r}); work.mkdir()
-        (work / "br_a.in").write_text("variable x equal 1\\n")
-        run_jobs(os.environ["INFILLJOINT_LIGGGHTS"], [("a", work / "br_a.in", None)], work, 1, 1, True, {{}})
-    """)
     env = dict(os.environ, FAKE_STDERR_KB="256")
-    r = subprocess.run([sys.executable, "-c", script], env=env, timeout=60)
+    r = subprocess.run([sys.executable, "-c", _one_job_script(work, "a")], env=env, timeout=60)
     assert r.returncode == 0
     assert (work / "br_a.stderr").stat().st_size >= 256 * 1024
 
