@@ -221,6 +221,9 @@ def test_resume_keeps_finished_branches_with_the_same_driver(fake, tmp_path, cap
     rerun = _branches_run(fake)
     assert "br_virgin.in" not in rerun and "br_cnd_sigma01.in" not in rerun
     assert "br_cnd_sigma05.in" in rerun and "br_ratecheck_cnl_sigma05_half.in" in rerun
+    # a CTD after the 5 MPa shear has the same driver but starts from the
+    # re-run shear's new restart: it runs again too
+    assert "br_cnl_sigma05.in" in rerun and "br_ctd_after_cnl_sigma05_gamma0.5.in" in rerun
     assert "reusing the finished branch" in capsys.readouterr().out
 
 

@@ -30,16 +30,20 @@ SAMPLE_RESTARTS = ("released.restart", "virgin.restart")
 
 
 def _run_branches(exe, cfg, branches, work, common, gains, np_procs, jobs, quiet, times,
-                  resume=False):
+                  resume=False, rerun=None):
     """Runs the branches; with `resume`, a branch an earlier run finished with
-    the same driver is kept (its outputs are reused, its wall time from its files)."""
+    the same driver is kept (its outputs are reused, its wall time from its files)
+    unless the branch it starts from runs again (`rerun`: the names of the
+    branches run, updated; its restart is then new)."""
+    rerun = set() if rerun is None else rerun
     jl = []
     for b in branches:
-        if resume and branch_finished(cfg, b, work, common, gains):
+        if resume and b.after not in rerun and branch_finished(cfg, b, work, common, gains):
             drv, scr = work / f"br_{b.name}.in", work / f"br_{b.name}.screen"
             times[b.name] = max(scr.stat().st_mtime - drv.stat().st_mtime, 0.0)
             print(f"[{b.name}] reusing the finished branch of the earlier run", flush=True)
             continue
+        rerun.add(b.name)
         jl.append((b.name, write_branch_driver(cfg, b, work, common, gains), b.after))
     run_jobs(exe, jl, work, np_procs, jobs, quiet, times)
 
@@ -193,9 +197,9 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
     virgin, pv = build_plan(cfg, dv, H, 1.0, only="virgin")
     print(f"phase 2/3: virgin CTD (gouge thickness {H * 1e3:.2f} mm, "
           f"plate {S * 1e6:.1f} mm^2)", flush=True)
-    times = {}
+    times, rerun = {}, set()
     _run_branches(exe, cfg, virgin, work, common, gains, np_procs, 1, quiet, times,
-                  resume and not only_branches)
+                  resume and not only_branches, rerun)
     got = read_leg(work, [leg for leg in virgin[0].legs if leg.name == "ctd_virgin_load"])
     if got is None:
         raise LiggghtsError(f"virgin CTD: no raw output in {work}")
@@ -210,7 +214,7 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
     print(f"phase 3/3: {len(rest)} branches of loading paths, {jobs} at a time",
           flush=True)
     _run_branches(exe, cfg, rest, work, common, gains, np_procs, jobs, quiet, times,
-                  resume and not only_branches)
+                  resume and not only_branches, rerun)
     branches = virgin + all_rest
     index, series = collect(branches, work, out, lam)
     qs = quasi_static_report(cfg, dv, H, series, work)
