@@ -86,10 +86,9 @@ def test_not_a_data_folder(tmp_path):
 from test_dem_smoke import ROOT  # noqa: E402
 
 DATA = ROOT / "data" / "dem"   # issue 9's full run of the Table 1 deck (docs/dem.md)
-NOT_YET = pytest.mark.xfail(strict=True, reason="issue 9, open: friction 32.5 deg (29 +- 3), "
-                            "phi_c 16.6 deg (12 +- 4)")
-FIGURES = ["ctd_0.07", "ctd_0.21", "ctd_0.35", "ctd_0.58", "G_gamma0", "N_gamma0",
-           pytest.param("phi", marks=NOT_YET), pytest.param("phi_c", marks=NOT_YET)]
+NOT_YET = pytest.mark.xfail(strict=True, reason="issue 9, open: phi_c 16.5 deg (12 +- 4)")
+FIGURES = ["ctd_0.07", "ctd_0.21", "ctd_0.35", "ctd_0.58", "G_gamma0", "N_gamma0", "phi",
+           pytest.param("phi_c", marks=NOT_YET)]
 
 
 @pytest.mark.parametrize("figure", FIGURES)
@@ -100,8 +99,8 @@ def test_committed_dem_meets_the_papers_figure(figure):
     assert abs(m[figure]) <= 1.0, (figure, m[figure])
 
 
-@pytest.mark.xfail(strict=True, reason="issue 9, open: servo rms 3.1 % at 1 MPa, rest "
-                   "relaxation 11 % after the CNL at 5 MPa")
+@pytest.mark.xfail(strict=True, reason="issue 9, open: servo rms 2.3 % at 1 MPa, rest "
+                   "relaxation 9.6 % after the CNL at 5 MPa")
 def test_committed_dem_quasi_static_control():
     f = figures.macro_figures(DATA)
     tol = features.PAPER_DEM_TOLERANCE
