@@ -94,6 +94,18 @@ def _as_arrays(src, name: str) -> dict:
     return {"gamma": a[:, 0], "u": a[:, 1], "tau": a[:, 2], "sigma": a[:, 3]}
 
 
+def normalized_rms(path: PathData, pred: dict) -> dict:
+    """RMS of (relation - data) over the path's rows after the first, divided
+    by the range of the data quantity (validation measure): dict quantity -> value."""
+    out = {}
+    for q in path.outputs:
+        d = getattr(path, q)[1:]
+        rng = float(np.ptp(getattr(path, q)))
+        e = np.asarray(pred[q])[1:] - d
+        out[q] = float(np.sqrt(np.mean(e ** 2)) / rng) if rng > 0 else float("nan")
+    return out
+
+
 def load_path(src, kind: str, name: str | None = None, stiffness: float | None = None,
               info: dict | None = None) -> PathData:
     """A path from a CSV file (contract layout), a dict of arrays (keys

@@ -88,13 +88,3 @@ def _joint(p, state: tuple):
     return _core.Joint(p, tau=tau, sigma=sigma, u=u, gamma=gamma, opening=opening, slide=slide)
 
 
-def normalized_rms(path: PathData, pred: dict) -> dict:
-    """RMS of (relation - data) over the path's rows after the first, divided
-    by the range of the data quantity (validation measure): dict quantity -> value."""
-    out = {}
-    for q in path.outputs:
-        d = getattr(path, q)[1:]
-        rng = float(np.ptp(getattr(path, q)))
-        e = np.asarray(pred[q])[1:] - d
-        out[q] = float(np.sqrt(np.mean(e ** 2)) / rng) if rng > 0 else float("nan")
-    return out

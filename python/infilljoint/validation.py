@@ -30,8 +30,8 @@ import numpy as np
 from . import features as F
 from .calibration import EXTENSIONS, TABLE2, CalibrationResult, calibrate
 from .coulomb import CoulombSlip, fit_coulomb, replay_coulomb
-from .data import PathData, load_dataset, sigma0_of
-from .replay import normalized_rms, replay
+from .data import PathData, load_dataset, normalized_rms, sigma0_of
+from .replay import replay
 
 GOAL_RMS = 0.10
 FIGURES = ("fig14_cnd_calibration.png", "fig15_ctd_calibration.png", "fig16_cnl_validation.png",

@@ -61,6 +61,9 @@ def main(argv=None) -> int:
                                      "usable; with DIR: the macro figures of each data "
                                      "folder beside the paper's DEM")
     k.add_argument("dirs", nargs="*", metavar="DIR")
+    k.add_argument("--against", default=None, metavar="DIR2",
+                   help="also each leg of DIR2 against the same leg of DIR (the validation "
+                        "measure: between two seeds, the DEM's own scatter)")
     t = sub.add_parser("tune", help="micro-parameter study and micro-calibration on small "
                                     "samples (writes OUT/tune.json and OUT/tune.md)")
     t.add_argument("--target", default="paper", help="figures to fit (paper: the paper's DEM)")
@@ -81,6 +84,9 @@ def main(argv=None) -> int:
             for d in a.dirs:
                 fig = macro_figures(d)
                 print(table(fig, f"{d} (score {score(fig):.2f})"))
+                if a.against:
+                    from . import scatter
+                    print(scatter.table(scatter.leg_differences(d, a.against), d, a.against))
             return 0
         if a.cmd == "tune":
             from .tune import tune

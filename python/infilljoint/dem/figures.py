@@ -41,7 +41,9 @@ def macro_figures(data_dir) -> dict:
     d = Path(data_dir)
     if not (d / "index.json").exists():
         raise FileNotFoundError(f"{d}: no index.json (not a DEM data folder)")
-    fig: dict = {}
+    # a figure whose legs the folder lacks is NaN (shown "nan", not met); the
+    # quasi-static ones come with metadata.json or not at all
+    fig: dict = {"ctd_sigma_MPa": [math.nan] * len(PAPER_DEM["ctd_u_mm"])}
     ctd = d / "ctd_virgin_load.csv"
     if ctd.exists():
         A = read_csv(ctd)
@@ -82,7 +84,7 @@ def misfits(fig: dict) -> dict:
     t = PAPER_DEM_TOLERANCE
     m = {}
     for u, s_p, s in zip(PAPER_DEM["ctd_u_mm"], PAPER_DEM["ctd_sigma_MPa"],
-                         fig.get("ctd_sigma_MPa", [math.nan] * 4)):
+                         fig["ctd_sigma_MPa"]):
         f = t["ctd_factor_first"] if u == PAPER_DEM["ctd_u_mm"][0] else t["ctd_factor"]
         m[f"ctd_{u:g}"] = math.log(s / s_p) / math.log(f) if s and s > 0 else math.nan
     m["phi"] = (fig["phi_deg"] - PAPER_DEM["phi_deg"]) / t["phi_deg"]

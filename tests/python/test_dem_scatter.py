@@ -1,0 +1,55 @@
+"""`infilljoint dem check A --against B`: two data folders leg by leg with
+the validation measure, on folders whose differences are known."""
+
+from __future__ import annotations
+
+import importlib
+import json
+
+import numpy as np
+import pytest
+
+from test_dem_smoke import dem  # noqa: F401  (imports infilljoint.dem without the core)
+
+scatter = importlib.import_module("infilljoint.dem.scatter")
+from infilljoint.dem import main as dem_main  # noqa: E402
+
+
+def _folder(d, gamma, du=0.0, kind="CNL"):
+    """One CNL leg u = 0.3 - 0.1 gamma + du, tau = 1 + 0.5 gamma (linear: the
+    interpolation between the two samplings is exact), sigma = 5."""
+    d.mkdir()
+    A = np.column_stack([gamma, 0.3 - 0.1 * gamma + du, 1.0 + 0.5 * gamma, 0 * gamma + 5.0])
+    np.savetxt(d / "cnl_sigma05.csv", A, delimiter=",", header="gamma_mm,u_mm,tau_MPa,sigma_MPa",
+               comments="", fmt="%.12g")
+    (d / "index.json").write_text(json.dumps([{"file": "cnl_sigma05.csv", "kind": kind,
+                                               "sigma0_MPa": 5.0, "gamma0_mm": 0.0}]))
+    return d
+
+
+def test_an_offset_in_u_is_its_share_of_the_range(tmp_path):
+    a = _folder(tmp_path / "a", np.linspace(0.0, 5.0, 501))
+    # other rows, a shorter leg (to 4 mm) and u 0.02 mm lower
+    b = _folder(tmp_path / "b", np.linspace(0.0, 4.0, 173), du=-0.02)
+    rows = {r["quantity"]: r for r in scatter.leg_differences(a, b)}
+    # A's rows within B's gamma range: 0..4 mm (401 rows, the first not counted)
+    assert rows["u"]["rows"] == 401
+    assert rows["u"]["nrms"] == pytest.approx(0.02 / 0.4, rel=1e-9)     # range of u on 0..4 mm
+    assert rows["tau"]["nrms"] == pytest.approx(0.0, abs=1e-9)    # the CSV rounding (12 digits)
+
+
+def test_kind_mismatch_is_refused(tmp_path):
+    a = _folder(tmp_path / "a", np.linspace(0.0, 5.0, 51))
+    b = _folder(tmp_path / "b", np.linspace(0.0, 5.0, 51), kind="CND")
+    with pytest.raises(ValueError, match="cnl_sigma05.csv: a CNL leg"):
+        scatter.leg_differences(a, b)
+
+
+def test_check_against_prints_the_worst(tmp_path, capsys):
+    a = _folder(tmp_path / "a", np.linspace(0.0, 5.0, 51))
+    b = _folder(tmp_path / "b", np.linspace(0.0, 5.0, 51), du=0.05)
+    assert dem_main(["check", str(a), "--against", str(b)]) == 0
+    out = capsys.readouterr().out
+    assert "worst: 0.1000 (cnl_sigma05, u)" in out
+    # the macro figures of a folder without a virgin CTD or metadata: nan, not met
+    assert "virgin CTD sigma at u = 0.07 mm (MPa)                           1      nan" in out
