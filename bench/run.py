@@ -312,8 +312,11 @@ BOUNDS = {
                  "CPU-time microbenchmark of the header path); the rest is the relation's own arithmetic.",
     "ij_step3d /": "as ij_step; the 3D step adds a second division and two square roots (the end point's frame) "
                    "to the chain.",
-    "jmodel run()": "the plugin's own work per call (the host's state and units converted, the clone's "
-                    "properties read) on top of ij_step3d; not changed in this round.",
+    "jmodel run()": "memory, not arithmetic: with all sub-contacts in L2 (bench_host main 2000) run() costs "
+                    "1.0-1.1x ij_step3d; with more, each call misses on the host's State (in the bench host one "
+                    "deque node of 512 bytes per sub-contact) and on the clone's object, where ij_step3d reads a "
+                    "72-byte ij_state3d from a contiguous array. The clones share one immutable property set and "
+                    "model (was about 1 KB per clone); the host's State is the host's.",
     "ij_step_batch at increments 0.001": "about half the contacts need 4 to 16 explicit substeps at 1e-3 mm "
                                          "(their Euler estimate grows like the square of the increment), and "
                                          "each substep costs a full explicit step.",

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <new>
 #include <stdexcept>
 #include <string>
@@ -82,17 +83,37 @@ ij_model *make_model(const std::vector<Double> &v, int &code, std::size_t &bad) 
 
 }  // namespace
 
-JModelInfillJoint::JModelInfillJoint() : values_(n_parameters + 1) {
-  ij_model *m = ij_model_create();
-  if (!m) throw std::bad_alloc();
-  ij_model_scale(m, 1e6, 1e-3);  // Table 2 in Pa and m
-  for (std::size_t i = 0; i < n_parameters; ++i) ij_model_get(m, ij_parameter_name(i), &values_[i]);
-  values_[n_parameters] = 1e-8;  // integration tolerance
-  ij_model_destroy(m);
-  adopt();
+struct JModelInfillJoint::Adopted {
+  std::vector<Double> values;  // as values()
+  ij_model *model;
+  Double tol;                  // values[n_parameters]
+  Adopted(const std::vector<Double> &v, ij_model *m) : values(v), model(m), tol(v[n_parameters]) {}
+  Adopted(const Adopted &) = delete;
+  Adopted &operator=(const Adopted &) = delete;
+  ~Adopted() { ij_model_destroy(model); }
+};
+
+// Table 2 in Pa and m, tolerance 1e-8: the set of every new model (made
+// once, shared).
+JModelInfillJoint::JModelInfillJoint() {
+  static const std::shared_ptr<const Adopted> defaults = [] {
+    ij_model *m = ij_model_create();
+    if (!m) throw std::bad_alloc();
+    ij_model_scale(m, 1e6, 1e-3);
+    std::vector<Double> v(n_parameters + 1);
+    for (std::size_t i = 0; i < n_parameters; ++i) ij_model_get(m, ij_parameter_name(i), &v[i]);
+    v[n_parameters] = 1e-8;  // integration tolerance
+    ij_model_destroy(m);
+    int code = IJ_OK;
+    std::size_t bad = 0;
+    m = make_model(v, code, bad);  // through the one path every set takes
+    if (!m) fail(code, "default properties");
+    return std::make_shared<const Adopted>(v, m);
+  }();
+  adopted_ = defaults;
 }
 
-JModelInfillJoint::~JModelInfillJoint() { ij_model_destroy(model_); }
+JModelInfillJoint::~JModelInfillJoint() = default;
 
 String JModelInfillJoint::getName() const { return L"infilljoint"; }
 String JModelInfillJoint::getFullName() const { return L"Infilled rock joint (Duriez, Darve & Donze)"; }
@@ -112,36 +133,44 @@ String JModelInfillJoint::getProperties() const {
 String JModelInfillJoint::getStates() const { return L"slip-n,tension-n,slip-p,tension-p"; }
 
 Variant JModelInfillJoint::getProperty(UInt index) const {
-  if (index < 1 || index > values_.size()) return Variant(0.0);  // no such property
-  return Variant(values_[index - 1]);
+  if (index < 1 || index > n_parameters + 1) return Variant(0.0);  // no such property
+  return Variant(values()[index - 1]);
 }
 
 // One value at a time, in any order: the set is checked as a whole by
 // initialize() (at the next run). A NaN or infinite value is refused here.
 void JModelInfillJoint::setProperty(UInt index, const Variant &p, UInt restoreVersion) {
-  if (index < 1 || index > values_.size())
+  if (index < 1 || index > n_parameters + 1)
     fail(IJ_E_UNKNOWN_PARAMETER, "no property with index " + std::to_string(index) + " (1.." +
-                                     std::to_string(values_.size()) + ")");
+                                     std::to_string(n_parameters + 1) + ")");
   const Double v = p.toDouble();
   if (!std::isfinite(v)) fail(IJ_E_PARAMETER, property_name(index - 1) + " = " + std::to_string(v));
   JointModel::setProperty(index, p, restoreVersion);  // setValid(0): initialize() before the next run
-  values_[index - 1] = v;
+  edit()[index - 1] = v;
+}
+
+const std::vector<Double> &JModelInfillJoint::values() const { return pending_ ? *pending_ : adopted_->values; }
+
+std::vector<Double> &JModelInfillJoint::edit() {
+  if (!pending_) pending_ = std::make_unique<std::vector<Double>>(adopted_->values);
+  return *pending_;
 }
 
 void JModelInfillJoint::adopt() {
-  if (model_ && values_ == adopted_) return;
-  int code = IJ_OK;
-  std::size_t bad = 0;
-  ij_model *m = make_model(values_, code, bad);
-  if (!m)
-    fail(code, "property " + property_name(bad) + " = " + std::to_string(values_[bad]) +
-                   " (checked with the whole set; the previous set stays in use)");
-  ij_model_destroy(model_);
-  model_ = m;
-  adopted_ = values_;
+  if (!pending_) return;
+  if (*pending_ != adopted_->values) {
+    int code = IJ_OK;
+    std::size_t bad = 0;
+    ij_model *m = make_model(*pending_, code, bad);
+    if (!m)
+      fail(code, "property " + property_name(bad) + " = " + std::to_string((*pending_)[bad]) +
+                     " (checked with the whole set; the previous set stays in use)");
+    adopted_ = std::make_shared<const Adopted>(*pending_, m);
+  }
+  pending_.reset();
 }
 
-Double JModelInfillJoint::adopted(const char *name) const { return adopted_[parameter_index(name)]; }
+Double JModelInfillJoint::adopted(const char *name) const { return adopted_->values[parameter_index(name)]; }
 
 void JModelInfillJoint::initialize(UByte dim, State *s) {
   adopt();                        // throws on an invalid set: stays invalid, retried next time
@@ -152,14 +181,10 @@ void JModelInfillJoint::initialize(UByte dim, State *s) {
 }
 
 void JModelInfillJoint::take_properties(const JModelInfillJoint &o) {
-  int code = IJ_OK;
-  std::size_t bad = 0;
-  ij_model *m = make_model(o.adopted_, code, bad);  // o.adopted_ is valid
-  if (!m) fail(code, "copy");
-  ij_model_destroy(model_);
-  model_ = m;
+  if (&o == this) return;
   adopted_ = o.adopted_;
-  values_ = o.values_;
+  pending_.reset();
+  if (o.pending_) pending_ = std::make_unique<std::vector<Double>>(*o.pending_);
 }
 
 void JModelInfillJoint::take_contact(const JModelInfillJoint &o) {
@@ -189,7 +214,7 @@ void JModelInfillJoint::copy(const JointModel *mod) {
 }
 
 Double JModelInfillJoint::bound_value(const char *name) const {
-  const Double v = values_[parameter_index(name)];
+  const Double v = values()[parameter_index(name)];
   return std::isfinite(v) && v > 0.0 ? v : adopted(name);
 }
 
@@ -255,10 +280,10 @@ void JModelInfillJoint::run(UByte dim, State *s) {
   j.slide = slide_;
   j.flags = flags_;
   std::uint32_t projected = 0;
-  if (const int rc = ij_state3d_project(model_, &j, &projected)) fail(rc, "run: host state");
+  if (const int rc = ij_state3d_project(adopted_->model, &j, &projected)) fail(rc, "run: host state");
   const ij_state3d start = j;
   if (d1 != 0.0 || d2 != 0.0 || dn != 0.0) {
-    if (const int rc = ij_step3d(model_, &j, d1, d2, -dn, adopted_[n_parameters])) fail(rc, "run: step");
+    if (const int rc = ij_step3d(adopted_->model, &j, d1, d2, -dn, adopted_->tol)) fail(rc, "run: step");
   } else {
     j.flags = j.opening > 0.0 ? static_cast<std::uint32_t>(IJ_FLAG_OPEN) : 0u;  // no displacement: no slip in this call
   }
@@ -285,7 +310,7 @@ void JModelInfillJoint::run(UByte dim, State *s) {
     const Double tau = std::hypot(j.tau1, j.tau2);
     energy_[kwEStrainShear - 1] = 0.5 * A * tau * tau / adopted("G_gamma0");  // recoverable at G_gamma0
     energy_[kwEStrainCompression - 1] = 0.0;
-    if (j.sigma > 0.0 && ij_moduli(model_, tau, j.sigma, P, M) == IJ_OK)  // at N_u^- ~ sigma^n
+    if (j.sigma > 0.0 && ij_moduli(adopted_->model, tau, j.sigma, P, M) == IJ_OK)  // at N_u^- ~ sigma^n
       energy_[kwEStrainCompression - 1] = A * j.sigma * j.sigma / ((2.0 - adopted("normal_exponent")) * M[3]);
   }
 
@@ -320,7 +345,8 @@ void JModelInfillJoint::scaleProperties(const Double &factor, const std::vector<
   const UInt ip = static_cast<UInt>(parameter_index("phi_deg")) + 1, ic = static_cast<UInt>(parameter_index("phi_c_deg")) + 1;
   if (std::find_if(indices.begin(), indices.end(), [&](UInt i) { return i == ip || i == ic; }) == indices.end()) return;
   const Double deg = 180.0 / 3.14159265358979323846;
-  for (UInt i : {ip, ic}) values_[i - 1] = std::atan(std::tan(values_[i - 1] / deg) * factor) * deg;
+  std::vector<Double> &v = edit();
+  for (UInt i : {ip, ic}) v[i - 1] = std::atan(std::tan(v[i - 1] / deg) * factor) * deg;
   setValid(0);
 }
 

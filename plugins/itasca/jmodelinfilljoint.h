@@ -12,6 +12,7 @@
 #pragma once
 
 #include <istream>
+#include <memory>
 #include <ostream>
 #include <vector>
 
@@ -66,17 +67,27 @@ class JModelInfillJoint : public JointModel {
   UInt projections() const { return projections_; }
 
  private:
-  std::vector<Double> values_;   // properties as set, base 0 (parameters in C ABI order, then tolerance)
-  std::vector<Double> adopted_;  // the last set that passed validation: what run() uses
-  ij_model *model_ = nullptr;    // adopted_ as a model of the C ABI
-  // The subcontact's state of the relation (the forces are the host's).
+  // The last property set that passed validation and its model of the C
+  // ABI: what run() uses. Immutable, so clone() and copy() share it: one set
+  // in memory and in cache for all sub-contacts, not one per sub-contact
+  // (3DEC holds one object per sub-contact, far more than the caches).
+  struct Adopted;
+  std::shared_ptr<const Adopted> adopted_;
+  // The sub-contact's state of the relation (the forces are the host's):
+  // what run() reads and writes, next to adopted_.
   Double u_ = 0.0, opening_ = 0.0, slide_ = 0.0;
-  UInt flags_ = 0, projections_ = 0;
-  Double sigma_peak_ = 0.0;      // largest normal stress of the last run or initialize (time step)
-  Double energy_[4] = {0.0, 0.0, 0.0, 0.0};  // EnergyKeys - 1
+  Double sigma_peak_ = 0.0;  // largest normal stress of the last run or initialize (time step)
+  UInt flags_ = 0;
   bool energy_on_ = false;
+  UInt projections_ = 0;
+  Double energy_[4] = {0.0, 0.0, 0.0, 0.0};  // EnergyKeys - 1
+  // The properties as set, base 0 (parameters in C ABI order, then the
+  // tolerance), only while they differ from the adopted set.
+  std::unique_ptr<std::vector<Double>> pending_;
 
-  void adopt();                                    // values_ -> adopted_, model_ (throws if invalid)
+  const std::vector<Double> &values() const;      // the properties as set: pending_, else the adopted set
+  std::vector<Double> &edit();                    // pending_, made from the adopted set if null
+  void adopt();                                   // values() -> adopted_ (throws if invalid)
   void take_properties(const JModelInfillJoint &o);
   void take_contact(const JModelInfillJoint &o);
   Double adopted(const char *name) const;     // a property of the set in use
