@@ -317,14 +317,18 @@ BOUNDS = {
                     "deque node of 512 bytes per sub-contact) and on the clone's object, where ij_step3d reads a "
                     "72-byte ij_state3d from a contiguous array. The clones share one immutable property set and "
                     "model (was about 1 KB per clone); the host's State is the host's.",
-    "ij_step_batch at increments 0.001": "about half the contacts need 4 to 16 explicit substeps at 1e-3 mm "
+    "ij_step_batch at increments 0.001": "about half the contacts need 2 to 16 explicit substeps at 1e-3 mm "
                                          "(their Euler estimate grows like the square of the increment), and "
                                          "each substep costs a full explicit step.",
     "ij_step3d_batch at increments 0.001": "as in 2D; the 3D substeps also keep the turn of tau per substep "
-                                           "within a quarter radian.",
-    "structure of arrays": "not worked on in this round (the kernel's arithmetic per contact, not profiled).",
-    "arrays of ij_state": "not worked on in this round (the gather and scatter of each chunk between the host's "
-                          "states and the kernel's arrays, not profiled).",
+                                           "within a quarter radian, and the contacts that still fall back "
+                                           "(crossings inside the increment) cost about 20 us each in step3d.",
+    "structure of arrays": "the kernel's arithmetic: with every array in L2 (10^4 contacts) it takes about 14.5 "
+                           "ns/contact, 2.7x the out-of-cache floor with no memory wait at all; not changed here.",
+    "arrays of ij_state": "memory: with the states in L2 (10^4 contacts) the ratio is 1.25; out of cache the gather "
+                          "of each chunk waits for the states' lines (the ij_state floor, 10-11 ns/contact), which "
+                          "the structure-of-arrays kernel overlaps with its arithmetic. Prefetching the next "
+                          "chunk between pieces of the kernel gained 4 % (1.57 -> 1.51), not kept.",
 }
 
 
@@ -371,7 +375,7 @@ def host_md(host, paths, targets):
                 L.append(f"| {T[name]['isa']} | {name} | {hosts.med(T[name]['ns']):.2f} | {x:.2f} | {x / x0:.2f}x |")
     L.append("\n## Increment size (C ABI, portable build)\n")
     L.append("ij_step_batch and ij_step3d_batch on n/4 contacts, increments log-uniform in [size/10, size], 3 rounds; "
-             "substepped = contacts taken in 4 or 16 explicit substeps, fallback = contacts handed to the scalar "
+             "substepped = contacts taken in 2 to 64 explicit substeps, fallback = contacts handed to the scalar "
              "step.\n")
     L.append("| largest increment (mm) | ij_step_batch ns/update | x floor | vs 1e-6 mm | substepped | fallback | "
              "ij_step3d_batch ns/update | x floor | vs 1e-6 mm | substepped | fallback |\n"

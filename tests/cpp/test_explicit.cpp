@@ -93,10 +93,12 @@ void test_3d(double mag, double tol) {
                                                                          t.gamma2, 0.0, c.d1[i], c.d2[i], c.dn[i], J);
     };
     ij::detail::ContactCode r = sub(std::integral_constant<int, 1>{});
+    const bool rescue = r >= ij::detail::contact_split2;
     if (r == ij::detail::contact_split2) r = sub(std::integral_constant<int, 2>{});
     else if (r == ij::detail::contact_split4) r = sub(std::integral_constant<int, 4>{});
     else if (r == ij::detail::contact_split8) r = sub(std::integral_constant<int, 8>{});
     else if (r == ij::detail::contact_split16) r = sub(std::integral_constant<int, 16>{});
+    if (rescue && r != 0) r = sub(std::integral_constant<int, 64>{});
     if (r == 0) continue;
     ++refused_all;
     ij::State3D scalar = c.s[i];

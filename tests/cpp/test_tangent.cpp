@@ -301,7 +301,7 @@ void test_explicit(int cases, double tol) {
   Model m;
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> U(0.0, 1.0);
-  int clean[2] = {0, 0}, by_path[2][17] = {{0}};
+  int clean[2] = {0, 0}, by_path[2][65] = {{0}};  // by substeps taken (1 .. 64; 0: scalar)
   double worst[2] = {0.0, 0.0};
   for (int c = 0; c < cases; ++c) {
     const bool d3 = c % 2 == 1;
@@ -377,9 +377,9 @@ void test_explicit(int cases, double tol) {
     CHECK(err <= 1e-4);
   }
   for (int d = 0; d < 2; ++d)
-    std::printf("explicit path %s, tol %g: substeps 1/2/4/8/16/scalar %d/%d/%d/%d/%d/%d, %d clean explicit cases, "
+    std::printf("explicit path %s, tol %g: substeps 1/2/4/8/16/64/scalar %d/%d/%d/%d/%d/%d/%d, %d clean explicit cases, "
                 "max rel error vs FD %.3g\n", d ? "3D" : "2D", tol, by_path[d][1], by_path[d][2], by_path[d][4],
-                by_path[d][8], by_path[d][16], by_path[d][0], clean[d], worst[d]);
+                by_path[d][8], by_path[d][16], by_path[d][64], by_path[d][0], clean[d], worst[d]);
   CHECK(clean[0] >= 5 && clean[1] >= 5);  // at tol 1e-10 most contacts take the integrator
 }
 

@@ -3,10 +3,12 @@
 // one contact per call. Each contact takes one Heun-Euler step
 // (explicit_contact.hpp) whose embedded error estimate decides; a contact
 // refused only for the size of its step is taken in the 2, 4, 8 or 16 equal
-// explicit substeps its estimate predicts; the contacts left -- the
-// substeps fail too, the joint is open, sigma = 0, the state is on the
-// Mohr-Coulomb line, or a step would cross x = tan(phi_c), the line or
-// tau = 0 -- take the full scalar step (step, step3d; docs/performance.md).
+// explicit substeps its estimate predicts; one that needs more, whose
+// predicted substeps fail, or whose one step crosses x = tan(phi_c), the
+// line or tau = 0 at its end point tries 64 substeps; the contacts left --
+// the substeps fail too (a crossing inside the increment), the joint is
+// open, sigma = 0, or the state is on the Mohr-Coulomb line -- take the
+// full scalar step (step, step3d; docs/performance.md).
 //
 // The work is done chunk by chunk (for_each_chunk): a chunk's contacts are
 // seen as structure of arrays (in place, or gathered from the states into
@@ -100,10 +102,10 @@ constexpr unsigned char contact_substepped = 3;
 // The contacts of a chunk predicted to need M substeps (need == code)
 // gathered and stepped M times on the increment / M (as explicit_substeps
 // does it for one contact); those taken put back (need =
-// contact_substepped), the others marked contact_refused.
+// contact_substepped), the others marked `failed`.
 template <class Opts, bool D3, int M>
 void substep_pass(const ExplicitConstants &c, double tol, std::size_t len, const ChunkView &v,
-                  unsigned char *need, unsigned char code) noexcept {
+                  unsigned char *need, unsigned char code, unsigned char failed) noexcept {
   using O = BatchOptions<Opts::error_estimate, Opts::substepping, false, Opts::opening>;
   constexpr std::size_t C = explicit_chunk_size;
   constexpr double h = 1.0 / M;
@@ -138,7 +140,7 @@ void substep_pass(const ExplicitConstants &c, double tol, std::size_t len, const
   }
   for (std::size_t q = 0; q < k; ++q) {
     const std::size_t j = idx[q];
-    if (bad[q] != 0) { need[j] = contact_refused; continue; }
+    if (bad[q] != 0) { need[j] = failed; continue; }
     v.tau1[j] = a[q]; v.sigma[j] = s[q]; v.u[j] += v.du[j]; v.gamma1[j] += v.dgamma1[j];
     if constexpr (D3) { v.tau2[j] = b[q]; v.gamma2[j] += v.dgamma2[j]; }
     need[j] = contact_substepped;
@@ -271,16 +273,23 @@ ChunkCounts explicit_chunk_path(const ExplicitConstants &c, double tol, std::siz
   if (refused + split == 0) return k;
   if (split) {
     if constexpr (Opts::substepping) {
-      substep_pass<Opts, D3, 2>(c, tol, len, v, need, contact_split2);
-      substep_pass<Opts, D3, 4>(c, tol, len, v, need, contact_split4);
-      substep_pass<Opts, D3, 8>(c, tol, len, v, need, contact_split8);
-      substep_pass<Opts, D3, 16>(c, tol, len, v, need, contact_split16);
+      // (the order of explicit_one: predicted, then the 64, then scalar)
+      substep_pass<Opts, D3, 2>(c, tol, len, v, need, contact_split2, contact_split64);
+      substep_pass<Opts, D3, 4>(c, tol, len, v, need, contact_split4, contact_split64);
+      substep_pass<Opts, D3, 8>(c, tol, len, v, need, contact_split8, contact_split64);
+      substep_pass<Opts, D3, 16>(c, tol, len, v, need, contact_split16, contact_split64);
+      substep_pass<Opts, D3, rescue_substeps>(c, tol, len, v, need, contact_split64, contact_refused);
     } else {
       for (std::size_t j = 0; j < len; ++j)
         need[j] = need[j] >= contact_split2 ? static_cast<unsigned char>(contact_refused) : need[j];
     }
   }
-  for (std::size_t j = 0; j < len; ++j) k.fallbacks += need[j] == contact_refused ? 1 : 0;
+  for (std::size_t j = 0; j < len; ++j) {
+    // whatever no pass took goes to the scalar step (never left unstepped)
+    const bool taken = need[j] == contact_done || need[j] == contact_zero || need[j] == contact_substepped;
+    need[j] = taken ? need[j] : static_cast<unsigned char>(contact_refused);
+    k.fallbacks += taken ? 0 : 1;
+  }
   k.substepped = refused + split - k.fallbacks;
   for (std::size_t j = 0; j < len && k.fallbacks; ++j) {
     if (need[j] != contact_refused) continue;
@@ -464,7 +473,7 @@ namespace detail {
 // step, the predicted substeps, else scalar(). Zero increments take the scalar
 // step too (it checks the state and sets the flags, as one call always did).
 // taken (if not null) receives the number of explicit substeps taken (1, 2,
-// 4, 8 or 16), or 0 when scalar() took the contact (tangent.hpp follows the path).
+// 4, 8, 16 or 64), or 0 when scalar() took the contact (tangent.hpp follows the path).
 template <class Opts, bool D3, class Scalar>
 Status explicit_one(const Model &m, double tol, double &tau1, double &tau2, double &sigma, double &u,
                     double &gamma1, double &gamma2, double opening, double dg1, double dg2, double dn,
@@ -481,6 +490,7 @@ Status explicit_one(const Model &m, double tol, double &tau1, double &tau2, doub
       return explicit_substeps<Opts, D3, decltype(K)::value>(c, tol, tau1, tau2, sigma, u, gamma1, gamma2, opening,
                                                              dg1, dg2, dn, J);
     };
+    const bool rescue = r >= contact_split2;  // the start is inside the explicit domain
     switch (r) {
       case contact_split2: r = split(std::integral_constant<int, 2>{}); break;
       case contact_split4: r = split(std::integral_constant<int, 4>{}); break;
@@ -488,6 +498,7 @@ Status explicit_one(const Model &m, double tol, double &tau1, double &tau2, doub
       case contact_split16: r = split(std::integral_constant<int, 16>{}); break;
       default: break;
     }
+    if (rescue && r != contact_done) r = split(std::integral_constant<int, rescue_substeps>{});
   }
   if (taken) *taken = r == contact_done ? M : 0;
   if (r != contact_done) return scalar();

@@ -93,16 +93,25 @@ INFILLJOINT_INLINE Weights weights(double g, double dn, double inv_n) noexcept {
 // What a step did to one contact. A refused contact whose only faults are
 // the size of the step (the error estimate above tol, the end-point series
 // or the turn of tau out of range) carries the number of equal substeps
-// predicted to meet tol: the Euler estimate shrinks like 1/M^2, so M^2/2
-// times the one-step ratio (powers of 2, up to 16; more: the scalar step).
+// predicted to meet tol: the Euler estimate shrinks like 1/M^2, so M^2
+// times the one-step ratio (powers of 2, up to 16; no margin: each substep
+// checks its own estimate, and at 1e-3 mm increments a margin of 2 cost
+// more substeps than the few failed predictions do). One whose start lies
+// inside the explicit domain but whose step predicts more, or fails at its
+// end point (a switch or tau = 0 crossed by the Euler or Heun point, which
+// a finer path may not cross), carries contact_split64: 64 substeps are
+// tried before the scalar step (and after a failed predicted split). (In
+// 2D too, though its scalar step is cheaper: a fixed shear direction in 3D
+// must take the 2D path.)
 // (64-bit codes: a loop storing one beside its doubles vectorizes 8, not 64,
 // contacts at a time, so that the few contacts of a substep pass still take
 // the vector loop.)
 using ContactCode = std::uint64_t;
 enum : ContactCode {
   contact_done = 0, contact_refused = 1, contact_zero = 2,
-  contact_split2 = 4, contact_split4 = 5, contact_split8 = 6, contact_split16 = 7,
+  contact_split2 = 4, contact_split4 = 5, contact_split8 = 6, contact_split16 = 7, contact_split64 = 8,
 };
+constexpr int rescue_substeps = 64;  // of contact_split64
 
 // One explicit step of one contact; the state (tau1, tau2, sigma, u,
 // gamma1, gamma2) changes only when it is taken (contact_done). 2D (D3
@@ -171,6 +180,7 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
   bool fit = true;                         // the checks a smaller step may pass
   ContactCode split = contact_refused;  // the predicted substeps if only those fail
   if constexpr (Opts::opening) ok = ok & (opening == 0.0);
+  const bool start_ok = ok;  // the start state is one the explicit step can take
   const double E0 = vmath::exp(-x0 * c.inv_t), L0 = vmath::exp(c.lb_over_t * x0);
   const double K0 = vmath::exp(c.n_exp * vmath::log_join(lm, le, inv_m1));
   Eval ev0;
@@ -263,10 +273,10 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
     // the larger of the two ratios, without a division: w / (sc_t sc_s)
     const double wt = err_t * sc_s, ws = err_s * sc_t, w = wt > ws ? wt : ws, P = sc_t * sc_s;
     split = !fit ? contact_split16
-                 : (w <= 2.0 * P ? contact_split2
-                                 : (w <= 8.0 * P ? contact_split4
-                                                 : (w <= 32.0 * P ? contact_split8
-                                                                  : (w <= 128.0 * P ? contact_split16 : contact_refused))));
+                 : (w <= 4.0 * P ? contact_split2
+                                 : (w <= 16.0 * P ? contact_split4
+                                                 : (w <= 64.0 * P ? contact_split8
+                                                                  : (w <= 256.0 * P ? contact_split16 : contact_split64))));
     fit = fit & e1_ok;
     if constexpr (Opts::tangent) { jac(ev0, 0.5); jac(ev1, 0.5); }
   } else {
@@ -290,7 +300,8 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
     // physical frame: dtau = o dtau', dg' = o dg
     J[1] *= e1; J[2] *= e1;
   }
-  return zero ? contact_zero : (ok ? contact_done : (ok_but_size ? split : contact_refused));
+  const ContactCode refused = Opts::error_estimate && start_ok ? contact_split64 : contact_refused;
+  return zero ? contact_zero : (ok ? contact_done : (ok_but_size ? split : refused));
 }
 
 // M equal explicit substeps of one contact (M = 1: the one step), taken

@@ -1,7 +1,7 @@
 // The consistent tangent of the explicit fast path (explicit_step,
 // explicit_step3d: what ij_step and ij_step3d take): the same path as those
 // calls -- one explicit Heun step, or the 2 to 16 equal substeps its error
-// estimate predicts, else the scalar integrator --
+// estimate predicts, or 64, else the scalar integrator --
 // differentiated as taken (docs/implicit.md).
 #pragma once
 
@@ -102,7 +102,7 @@ inline Matrix3 heun_tangent3d(const Model &m, const State3D &start, double dg1, 
 
 // explicit_step (ij_step) with its consistent tangent D = d(tau, sigma)/d(dgamma, du);
 // the state is the same, bit for bit. taken (if not null): the explicit
-// substeps taken (1, 2, 4, 8, 16), or 0 for the scalar integrator.
+// substeps taken (1, 2, 4, 8, 16, 64), or 0 for the scalar integrator.
 template <class Fallback = DormandPrince54>
 Status explicit_step_tangent(const Model &m, State &s, double dgamma, double du, double tol, Matrix2 &D,
                              int *taken = nullptr) {
