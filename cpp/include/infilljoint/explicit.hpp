@@ -4,11 +4,12 @@
 // (explicit_contact.hpp) whose embedded error estimate decides; a contact
 // refused only for the size of its step is taken in the 2, 4, 8 or 16 equal
 // explicit substeps its estimate predicts; one that needs more, whose
-// predicted substeps fail, or whose one step crosses x = tan(phi_c), the
-// line or tau = 0 at its end point tries 64 substeps; the contacts left --
-// the substeps fail too (a crossing inside the increment), the joint is
-// open, sigma = 0, or the state is on the Mohr-Coulomb line -- take the
-// full scalar step (step, step3d; docs/performance.md).
+// predicted substeps fail, or whose one step crosses the line or tau = 0
+// at its end point tries 64 substeps; the contacts left -- the substeps
+// fail too (a crossing inside the increment), a step crosses x =
+// tan(phi_c), the joint is open, sigma = 0, or the state is on the
+// Mohr-Coulomb line -- take the full scalar step (step, step3d;
+// docs/performance.md).
 //
 // The work is done chunk by chunk (for_each_chunk): a chunk's contacts are
 // seen as structure of arrays (in place, or gathered from the states into

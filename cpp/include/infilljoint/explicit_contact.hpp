@@ -98,9 +98,11 @@ INFILLJOINT_INLINE Weights weights(double g, double dn, double inv_n) noexcept {
 // checks its own estimate, and at 1e-3 mm increments a margin of 2 cost
 // more substeps than the few failed predictions do). One whose start lies
 // inside the explicit domain but whose step predicts more, or fails at its
-// end point (a switch or tau = 0 crossed by the Euler or Heun point, which
-// a finer path may not cross), carries contact_split64: 64 substeps are
-// tried before the scalar step (and after a failed predicted split). (In
+// end point for another reason than crossing x = tan(phi_c) (tau = 0 or the
+// line crossed by the Euler or Heun point, which a finer path may not
+// cross; of the 3D fallbacks near x = tan(phi_c) at 1e-3 mm, 64 substeps
+// took 23 of 246), carries contact_split64: 64 substeps are tried before the scalar
+// step (and after a failed predicted split). (In
 // 2D too, though its scalar step is cheaper: a fixed shear direction in 3D
 // must take the 2D path.)
 // (64-bit codes: a loop storing one beside its doubles vectorizes 8, not 64,
@@ -202,7 +204,8 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
     const double lim = 0.25 * (T > tol * c.stress_scale ? T : tol * c.stress_scale);
     fit = fit & (c.G0 * c.G0 * (ap1 * ap1 + ap2 * ap2) <= lim * lim);
   }
-  ok = ok & (s1 >= DBL_MIN) & (s1 <= DBL_MAX) & (tp1 >= 0.0) & (T1 < c.t * s1) & ((T1 >= c.tc * s1) == dil);
+  bool same_zone = (T1 >= c.tc * s1) == dil;  // x = tan(phi_c) not crossed
+  ok = ok & (s1 >= DBL_MIN) & (s1 <= DBL_MAX) & (tp1 >= 0.0) & (T1 < c.t * s1) & same_zone;
   double tpn = tp1, sn = s1, tn1 = t11, tn2 = t12;
   // Jacobian weights: d(w+-)/d(g, dn); w+- = (d +- d^2/|d|)/2
   double dpg_g = 0, dpg_u = 0, dmg_g = 0, dmg_u = 0, dpu_g = 0, dpu_u = 0, dmu_g = 0, dmu_u = 0;
@@ -268,7 +271,8 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
     const double kmax = (K0 > K1 ? K0 : K1) * c.inv_sigma_ref_n;
     const double fl = c.stress_scale * (kmax < 1.0 ? kmax : 1.0);
     const double sc_t = tol_scale(tol, fl, T, Tn), sc_s = tol_scale(tol, fl, s, sn);
-    ok = ok & (sn >= DBL_MIN) & (sn <= DBL_MAX) & (tpn >= 0.0) & (Tn < c.t * sn) & ((Tn >= c.tc * sn) == dil);
+    same_zone = same_zone & ((Tn >= c.tc * sn) == dil);
+    ok = ok & (sn >= DBL_MIN) & (sn <= DBL_MAX) & (tpn >= 0.0) & (Tn < c.t * sn) & same_zone;
     const bool e1_ok = (err_t <= sc_t) & (err_s <= sc_s);
     // the larger of the two ratios, without a division: w / (sc_t sc_s)
     const double wt = err_t * sc_s, ws = err_s * sc_t, w = wt > ws ? wt : ws, P = sc_t * sc_s;
@@ -300,7 +304,7 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
     // physical frame: dtau = o dtau', dg' = o dg
     J[1] *= e1; J[2] *= e1;
   }
-  const ContactCode refused = Opts::error_estimate && start_ok ? contact_split64 : contact_refused;
+  const ContactCode refused = Opts::error_estimate && start_ok && same_zone ? contact_split64 : contact_refused;
   return zero ? contact_zero : (ok ? contact_done : (ok_but_size ? split : refused));
 }
 
