@@ -272,17 +272,14 @@ ChunkCounts explicit_chunk_path(const ExplicitConstants &c, double tol, std::siz
   }
   if (status) std::fill(status + i0, status + i0 + len, 0);
   if (refused + split == 0) return k;
-  if (split) {
-    if constexpr (Opts::substepping) {
+  if constexpr (Opts::substepping) {
+    if (split) {
       // (the order of explicit_one: predicted, then the 64, then scalar)
       substep_pass<Opts, D3, 2>(c, tol, len, v, need, contact_split2, contact_split64);
       substep_pass<Opts, D3, 4>(c, tol, len, v, need, contact_split4, contact_split64);
       substep_pass<Opts, D3, 8>(c, tol, len, v, need, contact_split8, contact_split64);
       substep_pass<Opts, D3, 16>(c, tol, len, v, need, contact_split16, contact_split64);
       substep_pass<Opts, D3, rescue_substeps>(c, tol, len, v, need, contact_split64, contact_refused);
-    } else {
-      for (std::size_t j = 0; j < len; ++j)
-        need[j] = need[j] >= contact_split2 ? static_cast<unsigned char>(contact_refused) : need[j];
     }
   }
   for (std::size_t j = 0; j < len; ++j) {
