@@ -30,12 +30,11 @@ SAMPLE_RESTARTS = ("released.restart", "virgin.restart")
 
 
 def _run_branches(exe, cfg, branches, work, common, gains, np_procs, jobs, quiet, times,
-                  resume=False, rerun=None):
+                  resume, rerun: set):
     """Runs the branches; with `resume`, a branch an earlier run finished with
     the same driver is kept (its outputs are reused, its wall time from its files)
     unless the branch it starts from runs again (`rerun`: the names of the
     branches run, updated; its restart is then new)."""
-    rerun = set() if rerun is None else rerun
     jl = []
     for b in branches:
         if resume and b.after not in rerun and branch_finished(cfg, b, work, common, gains):

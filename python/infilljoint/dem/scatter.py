@@ -45,7 +45,7 @@ def leg_differences(a_dir, b_dir) -> list:
         for q, v in normalized_rms(sub, _on_control(pb, sub.control)).items():
             if pa.kind == "CTD" and q == "tau":
                 continue    # tau on a CTD leg is noise around zero: its range is no scale
-            rows.append({"leg": leg[:-4] if leg.endswith(".csv") else leg, "kind": pa.kind,
+            rows.append({"leg": Path(leg).stem, "kind": pa.kind,
                          "quantity": q, "nrms": v, "rows": len(sub)})
     return rows
 
