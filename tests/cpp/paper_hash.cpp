@@ -1,6 +1,7 @@
 // Hash of many steps of the paper's relation (defaults and Table 2 variants):
-// scalar 2D steps, mixed control, 3D steps, the batch kernel and driven
-// paths. Built against two revisions of the headers by tools/paper_hash.sh,
+// scalar 2D steps, mixed control, 3D steps, the batch kernel, driven paths
+// and the consistent tangents (step_tangent, explicit_step_tangent,
+// step3d_tangent, explicit_step3d_tangent). Built against two revisions of the headers by tools/paper_hash.sh,
 // it shows that a change leaves the paper's relation bit for bit unchanged.
 #include <cstdint>
 #include <cstdio>
@@ -68,6 +69,34 @@ int main() {
       step_batch(m, st.size(), st.data(), dg.data(), du.data(), 1e-6, nullptr);
       for (const auto &s : st) mix(s);
       n += static_cast<long>(st.size());
+    }
+    // consistent tangents: D and the state left, 2D and 3D, scalar and explicit paths
+    for (int k = 0; k < 400; ++k, ++n) {
+      State s;
+      s.sigma = 5.0 * S * (1 + U(rng));
+      s.tau = 0.55 * s.sigma * U(rng);
+      const double dg = 0.05 * L * U(rng) * 20, du = 0.02 * L * U(rng) * 20;
+      Matrix2 D = Matrix2::Zero();
+      State a = s;
+      step_tangent(m, a, dg, du, 1e-8, D);
+      mix(a);
+      for (int i = 0; i < 4; ++i) mix(D(i));
+      explicit_step_tangent(m, s, dg, du, k % 2 ? 1e-8 : 1e-6, D);
+      mix(s);
+      for (int i = 0; i < 4; ++i) mix(D(i));
+      if (k % 4 != 0) continue;
+      State3D t;
+      t.sigma = 5.0 * S * (1 + U(rng));
+      t.tau1 = 0.4 * t.sigma * U(rng);
+      t.tau2 = 0.3 * t.sigma * U(rng);
+      State3D b = t;
+      Matrix3 D3 = Matrix3::Zero();
+      step3d_tangent(m, b, L * U(rng), L * U(rng), 0.3 * L * U(rng), 1e-8, D3);
+      mix(b.tau1); mix(b.tau2); mix(b.sigma);
+      for (int i = 0; i < 9; ++i) mix(D3(i));
+      explicit_step3d_tangent(m, t, 0.1 * L * U(rng), 0.1 * L * U(rng), 0.03 * L * U(rng), 1e-8, D3);
+      mix(t.tau1); mix(t.tau2); mix(t.sigma);
+      for (int i = 0; i < 9; ++i) mix(D3(i));
     }
     // driven paths: CTD, CND, CNL, CNS, unloading
     const std::vector<Leg> legs = {Leg::ctd_sigma(5 * S), Leg::cnd(20 * L), Leg::ctd_u(0.0), Leg::ctd_sigma(10 * S),

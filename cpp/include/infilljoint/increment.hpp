@@ -30,19 +30,21 @@ struct StepStats {
 };
 
 // Optional observer of an integration (tangent.hpp carries sensitivities
-// through the same steps with it). Oriented frame: z = (tau', w, u); mode and
-// event are detail::Mode and detail::Event. Null (the default): no calls.
+// through the same steps with it). Oriented frame: z = (tau', w, u, slide)
+// (slide: the sliding accumulated on the line, moving with the dilatancy
+// extension only); mode and event are detail::Mode and detail::Event. Null
+// (the default): no calls.
 struct StepObserver {
   virtual ~StepObserver() = default;
   // A segment starts at z with orientation o (w = s = sigma^(1-n) iff normal_only).
-  virtual void segment(const Eigen::Vector3d &z, double o, bool normal_only, int mode) = 0;
+  virtual void segment(const Eigen::Vector4d &z, double o, bool normal_only, int mode) = 0;
   // An accepted Runge-Kutta step from z0 of length h in p (last: it ends the
   // segment, h = P - p); snapped: the end point was projected (ModeEvents::snap).
-  virtual void accepted(int mode, const Eigen::Vector3d &z0, double h, bool last, bool snapped) = 0;
+  virtual void accepted(int mode, const Eigen::Vector4d &z0, double h, bool last, bool snapped) = 0;
   // An accepted step from z0 cut at the event `which` at theta h; z, mode and
   // o are those after the event's projection and switch.
-  virtual void event(int mode_before, const Eigen::Vector3d &z0, double h, double theta, int which,
-                     const Eigen::Vector3d &z, int mode, double o) = 0;
+  virtual void event(int mode_before, const Eigen::Vector4d &z0, double h, double theta, int which,
+                     const Eigen::Vector4d &z, int mode, double o) = 0;
 };
 
 struct StepOptions {

@@ -44,7 +44,7 @@ class Segment {
     f_.mode = ev_.select_mode(z);
     if (f_.failed) return End::failed;
     StepObserver *const obs = f_.opt.observer;
-    if (obs) obs->segment(z.head<3>(), f_.o, f_.normal_only, static_cast<int>(f_.mode));
+    if (obs) obs->segment(z, f_.o, f_.normal_only, static_cast<int>(f_.mode));
     double p = 0.0, h = P;
     Point k[Tableau::stages];
     bool have_k0 = false;
@@ -92,7 +92,7 @@ class Segment {
       if (which < 0) {
         ++stats.substeps;
         p = last ? P : p + h;
-        const Vector3 z0 = z.head<3>();
+        const Point z0 = z;
         z = z1;
         const bool snapped = ev_.snap(z);
         if (obs) obs->accepted(static_cast<int>(f_.mode), z0, h, last, snapped);
@@ -104,13 +104,13 @@ class Segment {
       ++stats.substeps;
       ++stats.events;
       p += theta * h;
-      const Vector3 z0 = z.head<3>();
+      const Point z0 = z;
       const Mode before = f_.mode;
       z = z_event;
       have_k0 = false;
       const End e_end = ev_.apply(which, z);
       if (f_.failed) return End::failed;
-      if (obs) obs->event(static_cast<int>(before), z0, h, theta, which, z.head<3>(), static_cast<int>(f_.mode), f_.o);
+      if (obs) obs->event(static_cast<int>(before), z0, h, theta, which, z, static_cast<int>(f_.mode), f_.o);
       if (e_end != End::complete) {
         end = e_end;
         break;

@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "extended_rates.hpp"
 #include "integrator.hpp"
 
 namespace infilljoint {
@@ -110,6 +111,8 @@ inline FlowParts mode_parts(const Model &m, Mode mode, const Lin &x, const Lin &
 // (tau', w) of the oriented frame o, for the increment (dgamma, du).
 class ModeRates {
  public:
+  static constexpr int rows = 2;  // (tau', w): the paper's flow does not read the sliding
+  using Vec = Vector2;
   struct Rate {
     Vector2 v;       // (dtau'/dp, dw/dp)
     Matrix2 dz, dd;  // d/d(tau', w), d/d(dgamma, du) (physical dgamma)
@@ -218,6 +221,15 @@ class ModeRates {
     for (int i = 0; i < 4; ++i) w_[i] = Lin::variable(wv[i], slot_w + i);
   }
 
+  // Projection onto the boundary of a sliding mode (line: tau' = tan(phi)
+  // sigma, else tau' = tan(phi_c) sigma) at z: its tau' and the tau' row of S.
+  template <class M>
+  double project(bool line, const Vec &z, M &S) const {
+    const double k = line ? m_.t : m_.tc;
+    S.row(0) = k * sigma_per_w(to_sigma(z(1))) * S.row(1);
+    return k * to_sigma(z(1));
+  }
+
   // Gradient of the event function `which` (Segment::event_value) at z in z and in (dgamma, du).
   void event_gradient(int which, const Vector2 &z, Vector2 &gz, Vector2 &gd) const {
     gd.setZero();
@@ -264,23 +276,28 @@ class ModeRates {
 
 // Sensitivities of one straight increment (dgamma, du) with NC parameters:
 // columns 0, 1 are dgamma, du; columns 2, 3 (NC = 4) the start (tau, sigma).
-template <class Tableau, int NC>
+// Rates: the flow with its derivatives, ModeRates (the paper's relation,
+// rows tau', w) or ExtendedRates (extended_rates.hpp: rows tau', w, slide).
+template <class Tableau, int NC, class Rates = ModeRates>
 class Sensitivity final : public StepObserver {
  public:
-  using Mat = Eigen::Matrix<double, 2, NC>;     // d(tau, sigma)/dq (physical) or d(tau', w)/dq
+  static constexpr int R = Rates::rows;
+  using Mat = Eigen::Matrix<double, R, NC>;      // d(tau, sigma[, slide])/dq (physical) or d(tau', w[, slide])/dq
   using Row = Eigen::Matrix<double, 1, NC>;
-  using MatH = Eigen::Matrix<double, 2, NC + 1>;  // ... and d/dh of one step
+  using MatH = Eigen::Matrix<double, R, NC + 1>;  // ... and d/dh of one step
+  using Vec = typename Rates::Vec;
+  using Out = Eigen::Matrix<double, 2, NC>;      // d(tau, sigma)/dq
 
-  // S0: d(tau, sigma)/dq of the start state; pos0: d(p)/dq where the first
+  // S0: d(tau, sigma[, slide])/dq of the start state; pos0: d(p)/dq where the first
   // segment starts (nonzero when a closure first takes up an opening).
   Sensitivity(const Model &m, double dgamma, double du, const Mat &S0, const Row &pos0)
       : m_(m), f_(m, dgamma, du), phys_(S0), pos_(pos0) {}
 
   // d(tau, sigma)/dq of the state the integration ended in (s: that state).
-  Mat result(const State &s) const {
-    if (s.opening > 0.0 || s.sigma == 0.0) return Mat::Zero();
-    if (!started_) return phys_;
-    Mat D;
+  Out result(const State &s) const {
+    if (s.opening > 0.0 || s.sigma == 0.0) return Out::Zero();
+    if (!started_) return phys_.template topRows<2>();
+    Out D;
     D.row(0) = f_.o() * S_.row(0);
     D.row(1) = sigma_per_w(s.sigma) * S_.row(1);
     return D;
@@ -293,25 +310,27 @@ class Sensitivity final : public StepObserver {
   void carry_perpendicular(double G0) { perp_ = true; G0_ = G0; }
   double perpendicular() const { return y_; }
 
-  void segment(const Vector3 &z, double o, bool normal_only, int) override {
+  void segment(const Eigen::Vector4d &z, double o, bool normal_only, int) override {
     if (started_) {  // back to physical with the previous segment's frame
       phys_.row(0) = f_.o() * S_.row(0);
       phys_.row(1) = sigma_per_w(sigma_end_) * S_.row(1);
+      if constexpr (R == 3) phys_.row(2) = S_.row(2);
     }
     started_ = true;
     f_.frame(o, normal_only);
     const double sigma = to_sigma(z(1));
-    if (!(sigma > 0.0)) phys_.setZero();  // the apex (or its seed) carries no sensitivity
+    if (!(sigma > 0.0)) phys_.template topRows<2>().setZero();  // the apex (or its seed) carries no sensitivity
     S_.row(0) = f_.o() * phys_.row(0);
     const double spw = sigma_per_w(sigma);
     S_.row(1) = spw > 0.0 ? (phys_.row(1) / spw).eval() : Row::Zero();
+    if constexpr (R == 3) S_.row(2) = phys_.row(2);
     sigma_end_ = sigma;
   }
 
-  void accepted(int mode, const Vector3 &z0, double h, bool last, bool snapped) override {
-    Vector2 z1;
+  void accepted(int mode, const Eigen::Vector4d &z0, double h, bool last, bool snapped) override {
+    Vec z1;
     MatH S1;
-    rk(static_cast<Mode>(mode), z0.head<2>(), h, z1, S1);
+    rk(static_cast<Mode>(mode), point(z0), h, z1, S1);
     S_ = S1.template leftCols<NC>();
     y_ = y1_;
     // The last step ends the increment at p = 1: its length moves with the events before it.
@@ -319,8 +338,7 @@ class Sensitivity final : public StepObserver {
     if (snapped) {
       const Mode md = static_cast<Mode>(mode);
       if (md == Mode::line || md == Mode::tc_slide) {
-        z1(0) = (md == Mode::line ? m_.t : m_.tc) * to_sigma(z1(1));
-        project(md == Mode::line ? m_.t : m_.tc, z1(1));
+        z1(0) = f_.project(md == Mode::line, z1, S_);
       } else {
         z1(0) = 0.0;
         S_.row(0).setZero();
@@ -330,15 +348,16 @@ class Sensitivity final : public StepObserver {
     z_end_ = z1;
   }
   // The end of the last accepted step (after its projection).
-  const Vector2 &end_point() const { return z_end_; }
+  const Vec &end_point() const { return z_end_; }
 
-  void event(int mode_before, const Vector3 &z0, double h, double theta, int which, const Vector3 &z, int,
-             double o) override {
-    Vector2 z1;
+  void event(int mode_before, const Eigen::Vector4d &z0, double h, double theta, int which,
+             const Eigen::Vector4d &z, int, double o) override {
+    Vec z1;
     MatH S1;
-    rk(static_cast<Mode>(mode_before), z0.head<2>(), theta * h, z1, S1);
+    rk(static_cast<Mode>(mode_before), point(z0), theta * h, z1, S1);
     // The event point moves: g(z(theta h; q), q) = 0.
-    Vector2 gz, gd;
+    Vec gz;
+    Vector2 gd;
     f_.event_gradient(which, z1, gz, gd);
     const double denom = gz.dot(S1.col(NC));
     Row num = gz.transpose() * S1.template leftCols<NC>();
@@ -349,40 +368,43 @@ class Sensitivity final : public StepObserver {
     pos_ += dth;
     switch (which) {
       case ev_up_tc:
-      case ev_down_tc: project(m_.tc, z(1)); break;
+      case ev_down_tc: f_.project(false, point(z), S_); break;
       case ev_line:
-      case ev_leave_line: project(m_.t, z(1)); break;
+      case ev_leave_line: f_.project(true, point(z), S_); break;
       case ev_flip: S_.row(0).setZero(); break;
       default: break;
     }
     y_ = y1_;
-    if (which == ev_apex || !(z(1) > 0.0)) { S_.setZero(); y_ = 0.0; }
+    // the apex: tau and sigma are 0 whatever the increment (the sliding so far is kept)
+    if (which == ev_apex || !(z(1) > 0.0)) { S_.template topRows<2>().setZero(); y_ = 0.0; }
     f_.frame(o, f_.normal_only());
     sigma_end_ = to_sigma(z(1));
   }
 
  private:
   const Model &m_;
-  ModeRates f_;
+  Rates f_;
   Mat phys_, S_ = Mat::Zero();
   Row pos_;
   double sigma_end_ = 0.0;
-  Vector2 z_end_ = Vector2::Zero();
+  Vec z_end_ = Vec::Zero();
   bool started_ = false;
   bool perp_ = false;
   double G0_ = 0.0, y_ = 0.0, y1_ = 0.0;  // the perpendicular sensitivity and its value after rk()
 
   double to_sigma(double w) const { return f_.to_sigma(w); }
   double sigma_per_w(double sigma) const { return f_.sigma_per_w(sigma); }
-
-  // tau' = k sigma(w): the tau' row follows the w row (w of the projected point).
-  void project(double k, double w) { S_.row(0) = k * sigma_per_w(to_sigma(w)) * S_.row(1); }
+  // The rows of the integrator's point (tau', w, u, slide) that the rates read.
+  static Vec point(const Eigen::Vector4d &z) {
+    if constexpr (R == 3) return Vec(z(0), z(1), z(3));
+    else return z.head<2>();
+  }
 
   // One step of the pair from z0 with length h and the current S: the end
   // point and its derivatives in q (columns 0..NC-1) and h (column NC).
-  void rk(Mode mode, const Vector2 &z0, double h, Vector2 &z1, MatH &S1) {
+  void rk(Mode mode, const Vec &z0, double h, Vec &z1, MatH &S1) {
     constexpr int ns = Tableau::stages;
-    Vector2 k[ns];
+    Vec k[ns];
     MatH dk[ns];
     double ky[ns];
     MatH base = MatH::Zero();
@@ -392,7 +414,7 @@ class Sensitivity final : public StepObserver {
     y1_ = y_;
     for (int i = 0; i < ns; ++i) {
       if (Tableau::b[i] == 0.0 && i == ns - 1) break;  // FSAL's last stage is rate(z1): not needed
-      Vector2 y = z0;
+      Vec y = z0;
       MatH dy = base;
       double yp = y_;
       for (int j = 0; j < i; ++j)
@@ -402,7 +424,7 @@ class Sensitivity final : public StepObserver {
           dy.col(NC) += Tableau::a[i][j] * k[j];
           yp += h * Tableau::a[i][j] * ky[j];
         }
-      const typename ModeRates::Rate r = f_.rate(mode, y);
+      const typename Rates::Rate r = f_.rate(mode, y);
       k[i] = r.v;
       dk[i] = r.dz * dy;
       dk[i].template leftCols<2>() += r.dd;
@@ -415,7 +437,6 @@ class Sensitivity final : public StepObserver {
       }
     }
   }
-
 };
 
 }  // namespace detail
@@ -424,20 +445,20 @@ class Sensitivity final : public StepObserver {
 // depends on the direction of d; the mean over all directions of d of the
 // tangent of eq. 13 is (P+ + P-)/2 (the direction-dependent part averages to
 // zero), returned here. Zero at sigma = 0 or open: no stress builds at first order.
+// With the extensions: the moduli of the point's law (sigma, slide); the
+// plastic dilatancy below the line is left out of this mean (docs/implicit.md).
 inline Matrix2 zero_increment_tangent(const Model &m, const State &s) {
   if (s.opening > 0.0 || !(s.sigma > 0.0)) return Matrix2::Zero();
-  const ModuliPair P = moduli(m, s.tau, s.sigma);
+  const ModuliPair P = moduli(m, s.tau, s.sigma, s.slide);
   return 0.5 * (P.plus + P.minus);
 }
 
-// One straight finite increment as step() (the state it leaves is the same,
-// bit for bit) with its consistent tangent D = d(tau, sigma)/d(dgamma, du)
-// (rows tau, sigma; columns dgamma, du). D is untouched on failure.
-template <class Tableau = DormandPrince54>
-Status step_tangent(const Model &m, State &s, double dgamma, double du, double tol, Matrix2 &D,
-                    StepStats *stats = nullptr) {
-  if (m.extended) return Status::unsupported;  // the sensitivities differentiate the paper's rates only
-  using Sens = detail::Sensitivity<Tableau, 2>;
+namespace detail {
+// step_tangent with the sensitivities of Rates (the paper's or the extended flow).
+template <class Tableau, class Rates>
+Status step_tangent_with(const Model &m, State &s, double dgamma, double du, double tol, Matrix2 &D,
+                         StepStats *stats) {
+  using Sens = Sensitivity<Tableau, 2, Rates>;
   typename Sens::Row pos0 = Sens::Row::Zero();
   // a closure first takes up the opening: the contact starts at p = opening/du
   if (s.opening > 0.0 && du > s.opening) pos0(1) = -s.opening / (du * du);
@@ -450,6 +471,19 @@ Status step_tangent(const Model &m, State &s, double dgamma, double du, double t
   if (st != Status::ok) return st;
   D = (dgamma == 0.0 && du == 0.0) ? zero_increment_tangent(m, start) : sens.result(s);
   return Status::ok;
+}
+}  // namespace detail
+
+// One straight finite increment as step() (the state it leaves is the same,
+// bit for bit) with its consistent tangent D = d(tau, sigma)/d(dgamma, du)
+// (rows tau, sigma; columns dgamma, du). D is untouched on failure. With the
+// extensions on, the sliding accumulated on the line is carried as a third
+// component of the sensitivities (extended_rates.hpp).
+template <class Tableau = DormandPrince54>
+Status step_tangent(const Model &m, State &s, double dgamma, double du, double tol, Matrix2 &D,
+                    StepStats *stats = nullptr) {
+  if (m.extended) return detail::step_tangent_with<Tableau, detail::ExtendedRates>(m, s, dgamma, du, tol, D, stats);
+  return detail::step_tangent_with<Tableau, detail::ModeRates>(m, s, dgamma, du, tol, D, stats);
 }
 
 }  // namespace infilljoint

@@ -22,9 +22,9 @@ inline Matrix2 heun_tangent(const Model &m, const State &start, const State &end
   const double o = orientation(start.tau, dgamma);
   Vector2 z(o * start.tau, start.sigma);
   const Mode mode = m.ratio(z(0), z(1)) >= m.tc ? Mode::dilatant : Mode::contractant;
-  sens.segment(Vector3(z(0), z(1), 0.0), o, false, static_cast<int>(mode));
+  sens.segment(Eigen::Vector4d(z(0), z(1), 0.0, 0.0), o, false, static_cast<int>(mode));
   for (int k = 0; k < M; ++k) {
-    sens.accepted(static_cast<int>(mode), Vector3(z(0), z(1), 0.0), 1.0 / M, false, false);
+    sens.accepted(static_cast<int>(mode), Eigen::Vector4d(z(0), z(1), 0.0, 0.0), 1.0 / M, false, false);
     z = sens.end_point();
   }
   return sens.result(end);
