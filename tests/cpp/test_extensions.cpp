@@ -290,6 +290,30 @@ void test_batch_route() {
         Status::invalid_state);
 }
 
+// The plastic dilatancy below the line starts at x = tan(phi(sigma)), a kink
+// of the flow inside the dilatant zone: the integrator locates it as an event
+// (events.hpp, ev_cs). Without that an increment across it met tol only to
+// ~100 tol (tau off by 4e-9 MPa at tol 1e-10, 1e-9 at tol 1e-12).
+void test_kink_located() {
+  Model m;
+  CHECK(m.set(extended_parameters()) == Status::ok);
+  State s;  // x = 0.868 above tan(phi(sigma)) = 0.826, falling below it within the increment
+  s.tau = 0.259139714737181; s.sigma = 0.29846916016929242; s.slide = 0.95613727418310901;
+  State ref = s;
+  CHECK(step(m, ref, 0.0008915278129520848, -0.0017457839907141989, 1e-13) == Status::ok);
+  double worst = 0.0;
+  for (double tol : {1e-8, 1e-10, 1e-12}) {
+    State a = s;
+    StepStats st;
+    CHECK(step(m, a, 0.0008915278129520848, -0.0017457839907141989, tol, &st) == Status::ok);
+    CHECK(st.events >= 1);
+    const double e = std::max(std::fabs(a.tau - ref.tau), std::fabs(a.sigma - ref.sigma)) / (tol * m.p.sigma_ref);
+    worst = std::max(worst, e);
+  }
+  std::printf("across x = tan(phi(sigma)): max error / (tol sigma_ref) %.3g at tol 1e-8, 1e-10, 1e-12\n", worst);
+  CHECK(worst <= 1.0);
+}
+
 }  // namespace
 
 int main() {
@@ -301,5 +325,6 @@ int main() {
   test_walks();
   test_reduction_and_mirror();
   test_batch_route();
+  test_kink_located();
   return CHECK_REPORT();
 }

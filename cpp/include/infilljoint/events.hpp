@@ -15,7 +15,11 @@ namespace detail {
 enum class SegmentEnd { complete, apex, stopped, failed, no_root };
 
 // Event functions of the modes: >= 0 while the mode holds.
-enum Event { ev_up_tc, ev_down_tc, ev_line, ev_leave_line, ev_slide_to_c, ev_slide_to_d, ev_flip, ev_apex, ev_stop, ev_count };
+// ev_cs: x crosses tan(phi(sigma)), where the plastic dilatancy below the line
+// (the extension) starts: the flow is continuous there but not smooth, so the
+// point is located like a switch (cs_side_: the side the segment is on).
+enum Event { ev_up_tc, ev_down_tc, ev_line, ev_leave_line, ev_slide_to_c, ev_slide_to_d, ev_flip, ev_apex, ev_stop, ev_cs,
+             ev_count };
 
 template <class Tableau>
 class ModeEvents {
@@ -56,6 +60,7 @@ class ModeEvents {
   Mode select_mode(const Point &z) {
     const Model &m = f_.m;
     const Local l = f_.local(z);
+    cs_side_ = cs_value(z) >= 0.0 ? 1.0 : -1.0;
     if (!(l.sigma > 0.0)) return m.tc > 0 ? Mode::contractant : Mode::dilatant;
     if (z(0) >= l.L.t * l.sigma) return stays_on_line(l) ? Mode::line : Mode::dilatant;
     if (m.tc > 0.0 && z(0) == m.tc * l.sigma) return mode_at_tc(l);
@@ -161,11 +166,13 @@ class ModeEvents {
         z(0) = 0.0;
         z(1) = 0.0;
         return SegmentEnd::apex;
+      case ev_cs: cs_side_ = -cs_side_; break;  // the same mode, the other side of the kink
       case ev_stop:
         z(1) = f_.to_w(f_.opt.sigma_stop);
         z(0) = std::clamp(z(0), 0.0, m.law(f_.opt.sigma_stop, z(3)).t * f_.opt.sigma_stop);
         return SegmentEnd::stopped;
     }
+    if (which != ev_cs) cs_side_ = cs_value(z) >= 0.0 ? 1.0 : -1.0;  // the side the new mode starts on
     return SegmentEnd::complete;
   }
 
@@ -173,6 +180,20 @@ class ModeEvents {
   ModeFlow &f_;
   double flip_slack_;  // the absolute error floor
   double stop_sign_ = 0.0;
+  double cs_side_ = 1.0;  // +1: x >= tan(phi(sigma)) (plastic dilatancy on), -1 below
+
+  // Plastic dilatancy below the line can start inside the dilatant zone only
+  // when the line lies above tan(phi(sigma)) (the line dilatancy).
+  bool cs_active() const {
+    const Parameters &p = f_.m.p;
+    return p.dilatancy_below_line > 0.0 && p.line_dilatancy > 0.0;
+  }
+  // tau' - tan(phi(sigma)) sigma (0 where the extension is off)
+  double cs_value(const Point &z) const {
+    if (!cs_active()) return 0.0;
+    const double sg = f_.to_sigma(z(1));
+    return z(0) - f_.m.law(sg, z(3)).t_cs * sg;
+  }
 
   // tau' on the Mohr-Coulomb line at the sigma and sliding of z.
   double line_tau(const Point &z) const {
@@ -201,6 +222,7 @@ class ModeEvents {
       case ev_flip: return z(0) + flip_slack_;  // within the error floor: clamped, not flipped
       case ev_apex: return z(1);
       case ev_stop: return (f_.opt.sigma_stop - sigma) * stop_sign_;
+      case ev_cs: return cs_side_ * cs_value(z);
       default: return 1.0;
     }
   }
@@ -216,6 +238,7 @@ class ModeEvents {
         if (f_.m.tc > 0.0) ev[n++] = ev_down_tc;
         else if (f_.ctl.dgamma != 0.0) ev[n++] = ev_flip;
         ev[n++] = ev_line;
+        if (cs_active()) ev[n++] = ev_cs;
         break;
       case Mode::line: ev[n++] = ev_leave_line; break;
       case Mode::tc_slide:

@@ -193,6 +193,7 @@ class ExtendedRates {
       case ev_line: g = l.L.t * sigma_pos - l.tau_raw; break;
       case ev_flip: g = l.tau_raw; break;
       case ev_apex: g = l.w; break;
+      case ev_cs: g = l.tau_raw - l.L.t_cs * l.sigma; break;  // the side's sign cancels in the event's shift
       case ev_leave_line: {
         // ModeEvents::stays_on_line: the larger of h_line and h_in crosses 0
         // (with line dilatancy under forward shear it never fires).
