@@ -161,7 +161,8 @@ IJ_API int ij_abi_check(size_t state_size, size_t state3d_size);
  * explicit or integrated path) plus D = d(tau, sigma)/d(dgamma, du) of the
  * finite increment, row-major [dtau/ddgamma, dtau/ddu, dsigma/ddgamma,
  * dsigma/ddu]: the exact derivative of the numerical increment map (its
- * steps, events and projections differentiated as taken). D = 0 for a joint open (or at
+ * steps, events and projections differentiated as taken; with the
+ * extensions on, the accumulated sliding carried too). D = 0 for a joint open (or at
  * sigma = 0) at the end of the step; for a zero increment (P+ + P-)/2 at the
  * state, the mean over all directions. D is written only on success. */
 IJ_API int ij_step_tangent(const ij_model *model, ij_state *state, double dgamma, double du, double tol,
@@ -172,14 +173,17 @@ IJ_API int ij_step_tangent(const ij_model *model, ij_state *state, double dgamma
 IJ_API int ij_step_batch_tangent(const ij_model *model, size_t n, ij_state *states, const double *dgamma,
                                  const double *du, double tol, double *D, int *status);
 /* The same over separate arrays (opening may be NULL: not kept); D holds
- * 4 n doubles by component: D[k n + i], k = 0..3 as above. */
+ * 4 n doubles by component: D[k n + i], k = 0..3 as above. The arrays carry
+ * no accumulated sliding: IJ_E_UNSUPPORTED (every contact, states kept) for a
+ * model with line_dilatancy > 0, which reads it; use ij_step_batch_tangent. */
 IJ_API int ij_step_batch_tangent_soa(const ij_model *model, size_t n, double *tau, double *sigma, double *u,
                                      double *gamma, double *opening, const double *dgamma, const double *du,
                                      double tol, double *D, int *status);
 
 /* The same step as ij_step3d plus D = d(tau1, tau2, sigma)/d(dgamma1,
  * dgamma2, du), row-major 3x3, through the along/across split as
- * implemented (docs/implicit.md). Zero when open at the end. */
+ * implemented (docs/implicit.md). Zero when open at the end. The paper's
+ * relation only: IJ_E_UNSUPPORTED (state kept) with any extension on. */
 IJ_API int ij_step3d_tangent(const ij_model *model, ij_state3d *state, double dgamma1, double dgamma2, double du,
                              double tol, double D[9]);
 

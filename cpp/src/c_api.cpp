@@ -205,7 +205,6 @@ void store(const ij::Matrix2 &M, double *D) {
 // One contact of a batch: zero increments are skipped (as ij_step_batch).
 ij::Status tangent_one(const ij::Model &m, ij::State &s, double dg, double du, double tol, ij::Matrix2 &M) {
   if (dg == 0.0 && du == 0.0) {
-    if (m.extended) return ij::Status::unsupported;
     ij::State chk = s;
     const ij::Status st = ij::check_state(m, chk);
     if (st == ij::Status::ok) M = ij::zero_increment_tangent(m, chk);
@@ -249,6 +248,12 @@ int ij_step_batch_tangent_soa(const ij_model *model, size_t n, double *tau, doub
   if (n == 0) return IJ_OK;
   if (!tau || !sigma || !u || !gamma || !dgamma || !du || !D) return IJ_E_NULL;
   if (const ij::Status st = ij::detail::check_tolerance(tol); st != ij::Status::ok) return code(st);
+  // The line dilatancy reads the accumulated sliding, which these arrays do not carry.
+  if (model->model.p.line_dilatancy > 0.0) {
+    if (status)
+      for (size_t i = 0; i < n; ++i) status[i] = IJ_E_UNSUPPORTED;
+    return IJ_E_UNSUPPORTED;
+  }
   int first = IJ_OK;
   for (size_t i = 0; i < n; ++i) {
     ij::State s;

@@ -1,7 +1,7 @@
 /* Plain C99 check of the tangent entry points of the C ABI: the state is
  * bit-identical to ij_step's, D agrees with central differences of ij_step,
  * the batch forms agree with the single call, an open joint's D is zero,
- * errors keep the state and D. */
+ * errors keep the state and D; the same with the extensions on. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -136,31 +136,79 @@ static void test_3d(void) {
   ij_model_destroy(m);
 }
 
-/* With an extension of the relation on, the tangent (which differentiates
- * the paper's rates) is refused, the state left as it was. */
-static void test_extensions_refused(void) {
+/* With the extensions on (every one, DEM-like parameters) the 2D tangent of
+ * ij_step_tangent and ij_step_batch_tangent: the state bit-identical to
+ * ij_step's, D against central differences of ij_step, a slide carried in
+ * ij_state.slide; the 3D tangent and the SoA batch (no slide array) refuse
+ * with IJ_E_UNSUPPORTED, the state left as it was. */
+static void test_extensions(void) {
   ij_model *m = ij_model_create();
-  ij_state s, before;
+  ij_state s, r, t, before, batch[2];
   ij_state3d s3, before3;
-  double D[9] = {0}, zero = 0.0;
-  int k = 0;
-  CHECK(ij_model_set(m, "dphi_deg", 2.0) == IJ_OK);
-  CHECK(ij_state_init(m, &s, 0.5, 5.0) == IJ_OK);
-  before = s;
-  CHECK(ij_step_tangent(m, &s, 1e-3, 0.0, tol, D) == IJ_E_UNSUPPORTED);
-  CHECK(memcmp(&s, &before, sizeof s) == 0);
-  CHECK(ij_step_batch_tangent(m, 1, &s, &zero, &zero, tol, D, &k) == IJ_E_UNSUPPORTED && k == IJ_E_UNSUPPORTED);
-  CHECK(memcmp(&s, &before, sizeof s) == 0);
+  double D[9] = {0}, Db[8], zero = 0.0, worst = 0.0;
+  double tau = 0.5, sigma = 5.0, uu = 0.0, gg = 0.0;
+  const double incs[][2] = {{1e-3, 0.0}, {-2e-3, 1e-3}, {5e-3, -3e-4}, {2e-2, 1e-3}};
+  const double dgb[2] = {1e-3, 0.0}, dub[2] = {2e-4, 0.0};
+  int k = 0, st[2], a, b, j, i;
+  CHECK(ij_model_set(m, "phi_deg", 40.0) == IJ_OK && ij_model_set(m, "phi_c_deg", 25.0) == IJ_OK);
+  CHECK(ij_model_set(m, "G_gamma0", 13.0) == IJ_OK && ij_model_set(m, "N_gamma_dil", 5.7) == IJ_OK);
+  CHECK(ij_model_set(m, "G_u_max_plus", 12.5) == IJ_OK && ij_model_set(m, "G_u_max_minus", 24.0) == IJ_OK);
+  CHECK(ij_model_set(m, "dphi_deg", 4.0) == IJ_OK && ij_model_set(m, "G_gamma0_exponent", 0.4) == IJ_OK);
+  CHECK(ij_model_set(m, "line_dilatancy", 0.45) == IJ_OK && ij_model_set(m, "dilatancy_slide", 2.5) == IJ_OK);
+  CHECK(ij_model_set(m, "stress_dilatancy", 0.4) == IJ_OK && ij_model_set(m, "dilatancy_below_line", 0.8) == IJ_OK);
+  for (a = 0; a < 3; ++a)
+    for (b = 0; b < 4; ++b) {
+      double big = 0.0, err = 0.0;
+      CHECK(ij_state_init(m, &s, 0.0, 1.0 + a) == IJ_OK);
+      /* below the line, on it, on it after 2 mm of sliding */
+      s.slide = a == 2 ? 2.0 : 0.0;
+      s.tau = a == 0 ? 0.5 * s.sigma : 10.0 * s.sigma; /* outside: projected onto the curved line */
+      if (a > 0) {
+        uint32_t done = 0;
+        CHECK(ij_state_project(m, &s, &done) == IJ_OK && done == IJ_PROJECT_LINE);
+      }
+      r = s;
+      t = s;
+      CHECK(ij_step_tangent(m, &t, incs[b][0], incs[b][1], tol, D) == IJ_OK);
+      CHECK(ij_step(m, &r, incs[b][0], incs[b][1], tol) == IJ_OK);
+      CHECK(memcmp(&r, &t, sizeof r) == 0);
+      for (j = 0; j < 2; ++j) {
+        double col[2];
+        const double h = 1e-4 * hypot(incs[b][0], incs[b][1]);
+        fd_column(m, &s, incs[b][0], incs[b][1], j, h, col);
+        for (i = 0; i < 2; ++i) {
+          if (fabs(col[i]) > big) big = fabs(col[i]);
+          if (fabs(col[i] - D[2 * i + j]) > err) err = fabs(col[i] - D[2 * i + j]);
+        }
+      }
+      if (err / big > worst) worst = err / big;
+    }
+  printf("C ABI tangent, extensions on: max rel error vs FD over 12 cases %.3g\n", worst);
+  CHECK(worst < 1e-5);
+  /* the batch: the single call's state and D, a zero increment the direction mean */
+  CHECK(ij_state_init(m, &batch[0], 0.5, 2.0) == IJ_OK);
+  batch[0].slide = 1.0;
+  batch[1] = batch[0];
+  s = batch[0];
+  CHECK(ij_step_batch_tangent(m, 2, batch, dgb, dub, tol, Db, st) == IJ_OK && st[0] == IJ_OK && st[1] == IJ_OK);
+  CHECK(ij_step_tangent(m, &s, dgb[0], dub[0], tol, D) == IJ_OK);
+  CHECK(memcmp(&s, &batch[0], sizeof s) == 0 && memcmp(D, Db, 4 * sizeof(double)) == 0);
+  CHECK(Db[4] > 0.0 && Db[7] > 0.0);
+  /* refused: the SoA batch (line_dilatancy reads the slide it does not carry), 3D */
+  before = batch[1];
+  CHECK(ij_step_batch_tangent_soa(m, 1, &tau, &sigma, &uu, &gg, NULL, &zero, &zero, tol, D, &k) == IJ_E_UNSUPPORTED &&
+        k == IJ_E_UNSUPPORTED && tau == 0.5 && sigma == 5.0);
   CHECK(ij_state3d_init(m, &s3, 0.5, 0.0, 5.0) == IJ_OK);
   before3 = s3;
   CHECK(ij_step3d_tangent(m, &s3, 1e-3, 1e-3, 0.0, tol, D) == IJ_E_UNSUPPORTED);
   CHECK(memcmp(&s3, &before3, sizeof s3) == 0);
-  CHECK(ij_step(m, &s, 1e-3, 0.0, tol) == IJ_OK); /* the step itself is fine */
+  CHECK(strstr(ij_status_message(IJ_E_UNSUPPORTED), "3D") != NULL);
+  CHECK(memcmp(&before, &batch[1], sizeof before) == 0);
   ij_model_destroy(m);
 }
 
 int main(void) {
-  test_extensions_refused();
+  test_extensions();
   test_single();
   test_open_errors_batch();
   test_3d();

@@ -23,6 +23,7 @@
   X(IJ_E_LEG, invalid_leg, -9, "invalid path leg")                                                       \
   X(IJ_E_ABI, abi_mismatch, -10, "ABI mismatch: the caller's struct sizes differ from the library's (rebuild against this infilljoint.h)") \
   X(IJ_E_UNSUPPORTED, unsupported, -11,                                                                  \
-    "not available with the relation's optional extensions on: the consistent tangent covers the paper's relation")
+    "not available with the relation's optional extensions on: the 3D consistent tangent covers the paper's relation only, " \
+    "the structure-of-arrays tangent batch carries no slide (line_dilatancy)")
 
 #endif /* INFILLJOINT_STATUS_LIST_H */
