@@ -53,6 +53,7 @@ if(TRUE)
   add_test(NAME host_newton_cnl COMMAND newton_host --mode cnl --check)
   add_test(NAME host_newton_cns COMMAND newton_host --mode cns --K 5 --check)
   add_test(NAME host_newton_eccentric COMMAND newton_host --mode cnl --eccentric 30 --points 7 --check)
+  add_test(NAME host_newton_cns_extended COMMAND newton_host --mode cns --K 5 --extended --check)
 endif()
 
 # The same host against the installed Python package (find_package), when a

@@ -8,7 +8,10 @@
 // C ABI; the C++ path driver gives the reference path.
 //
 //   newton_host [--mode cnl|cns] [--K MPa/mm] [--sigma0 MPa] [--points N]
-//               [--eccentric mm] [--refine R] [--verbose] [--check]
+//               [--eccentric mm] [--refine R] [--extended] [--tol T] [--verbose] [--check]
+//
+// --extended: DEM-like parameters with every optional extension of the
+// relation on (docs/theory.md, "Extensions"; the set of tests/cpp/test_extensions.cpp).
 //
 // Units: MPa, mm, N (forces per unit depth of a 100 mm long block).
 // Unknowns q = (g, v, theta): shear displacement, normal closure (> 0 in
@@ -30,7 +33,19 @@
 
 namespace {
 
+// --extended: DEM-like constants (docs/calibration.md) and every extension on.
+struct NamedValue {
+  const char *name;
+  double value;
+};
+const NamedValue extended_set[] = {
+    {"phi_deg", 40.0}, {"phi_c_deg", 25.0}, {"G_gamma0", 13.0}, {"G_gammaf", 2.7}, {"N_gamma0", 8.0},
+    {"N_gamma_dil", 5.7}, {"G_u_max_plus", 12.5}, {"G_u_max_minus", 24.0}, {"dphi_deg", 4.0},
+    {"G_gamma0_exponent", 0.4}, {"G_gammaf_exponent", 0.2}, {"line_dilatancy", 0.45}, {"dilatancy_slide", 2.5},
+    {"stress_dilatancy", 0.4}, {"dilatancy_below_line", 0.8}};
+
 struct Setup {
+  bool extended = false;
   bool cns = false;
   double K = 0.0, sigma0 = 1.0, L = 100.0, ks = 1000.0, e = 0.0, tol = 1e-10;
   int points = 5;
@@ -249,6 +264,11 @@ RunResult run(const ij_model *m, const Setup &S, int refine, bool print) {
 double drive_difference(const Setup &S, const RunResult &r) {
   namespace ij = infilljoint;
   ij::Model m;
+  if (S.extended) {
+    ij::Parameters p;
+    for (const NamedValue &nv : extended_set) p.*(ij::find_parameter(nv.name)->member) = nv.value;
+    if (m.set(p) != ij::Status::ok) return 1e300;
+  }
   ij::State s;
   s.sigma = S.sigma0;
   std::vector<ij::Leg> legs;
@@ -280,14 +300,20 @@ int main(int argc, char **argv) {
     else if (k == "--points") S.points = static_cast<int>(val());
     else if (k == "--eccentric") S.e = val();
     else if (k == "--refine") refine = static_cast<int>(val());
+    else if (k == "--extended") S.extended = true;
+    else if (k == "--tol") S.tol = val();
     else if (k == "--verbose") S.verbose = true;
     else if (k == "--check") check = true;
     else { std::fprintf(stderr, "unknown argument %s\n", argv[i]); return 2; }
   }
   if (S.cns && !(S.K > 0)) S.K = 5.0;
   ij_model *m = ij_model_create();
-  std::printf("newton_host: %s%s, sigma0 %.3g MPa, %d points, eccentricity %.3g mm, tol %.0e\n", S.cns ? "CNS K = " : "CNL",
-              S.cns ? std::to_string(S.K).c_str() : "", S.sigma0, S.points, S.e, S.tol);
+  if (S.extended)
+    for (const NamedValue &nv : extended_set)
+      if (ij_model_set(m, nv.name, nv.value) != IJ_OK) { std::fprintf(stderr, "cannot set %s\n", nv.name); return 2; }
+  std::printf("newton_host: %s%s, sigma0 %.3g MPa, %d points, eccentricity %.3g mm, tol %.0e%s\n", S.cns ? "CNS K = " : "CNL",
+              S.cns ? std::to_string(S.K).c_str() : "", S.sigma0, S.points, S.e, S.tol,
+              S.extended ? ", extended relation (DEM-like parameters, every extension on)" : "");
   const RunResult r = run(m, S, refine, true);
   long sum_c = 0, sum_s = 0, fail_s = 0;
   for (std::size_t n = 0; n < r.it_consistent.size(); ++n) {
