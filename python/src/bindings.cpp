@@ -435,7 +435,8 @@ sigma = sigma_start - K (u - u_start) (K = 0: constant normal load).)doc")
                return std::move(a);
              },
              py::arg("dgamma1"), py::arg("dgamma2"), py::arg("du"), py::arg("tol") = 1e-8, py::arg("tangent") = false,
-             "With tangent=True, also returns the (3, 3) consistent tangent d(tau1, tau2, sigma)/d(dgamma1, dgamma2, du).")
+             "With tangent=True, also returns the (3, 3) consistent tangent d(tau1, tau2, sigma)/d(dgamma1, dgamma2, du); "
+             "the paper's relation only (ValueError, state kept, with any extension on).")
         .def("step_cns",
              [](Joint3D &j, double dg1, double dg2, double K, double tol) {
                check(ij::step3d_cns(j.model, j.state, dg1, dg2, K, tol), "step_cns");
@@ -482,5 +483,6 @@ sigma = sigma_start - K (u - u_start) (K = 0: constant normal load).)doc")
       py::arg("dgamma"), py::arg("du"), py::arg("tol") = 1e-8, py::arg("tangent") = false,
       R"doc(With tangent=True, also returns the consistent tangent of the increment: a (2, 2)
 array d(tau, sigma)/d(dgamma, du) (rows tau, sigma), the exact derivative of the
-integrated increment; zero if the joint ends open; (P+ + P-)/2 for a zero increment.)doc");
+integrated increment (with the extensions on too); zero if the joint ends open;
+(P+ + P-)/2 for a zero increment.)doc");
 }

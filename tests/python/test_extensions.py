@@ -19,7 +19,7 @@ EXT = dict(N_gamma0=2.8, N_gamma_dil=3.0, G_gamma0=4.2, G_gammaf=1.0, N_u0=22.0,
 def test_shear_matches_independent_integration(sigma0, K, b):
     """b: the dilatancy below the line (dilatancy_below_line)."""
     p = ij.Parameters(**EXT, dilatancy_below_line=b)
-    ref, g_line = RX.shear(p, 0.0, sigma0, 5.0, K)
+    ref, g_line = RX.shear(p, 0.0, sigma0, 5.0, K, rtol=1e-12)  # at 1e-11 the [5-5-1] slide was off by 1.5e-7
     j = ij.Joint(p, sigma=sigma0)
     leg = ij.CNL(gamma=5.0) if K == 0 else ij.CNS(gamma=5.0, stiffness=K)
     r = ij.drive(p, leg, start=j, tol=1e-11, points=5)
