@@ -18,7 +18,7 @@ namespace infilljoint {
 // The integrated point: (tau', w, u, slide); slide (the accumulated sliding
 // on the line) moves only with the dilatancy extension.
 using Point = Eigen::Vector4d;
-using Vector3 = Eigen::Vector3d;  // (tau', w, u): the paper's point, what the tangent differentiates
+using Vector3 = Eigen::Vector3d;  // the 3D tangent's (tau1, tau2, sigma) and (dgamma1, dgamma2, du)
 
 namespace detail {
 

@@ -9,7 +9,9 @@
 // last step of the increment absorbs the shift so that it still ends at p = 1),
 // every projection (Mohr-Coulomb line, x = tan(phi_c), tau' = 0, the apex).
 // Pure normal increments are integrated in s = sigma^(1-n); their
-// sensitivities are carried in s and mapped back with dsigma/ds.
+// sensitivities are carried in s and mapped back with dsigma/ds. With the
+// extensions on, the accumulated sliding is a third row and the rates come
+// from extended_rates.hpp (the projection follows the curved line).
 #pragma once
 
 #include <Eigen/Core>
