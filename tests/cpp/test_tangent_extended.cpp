@@ -163,6 +163,39 @@ FdResult central_fd(const Model &m, const State &s0, double dg, double du, doubl
   return {D[0], clean};
 }
 
+// A pure normal increment (dgamma = 0) sits on a kink in dgamma (forward
+// shear slides, dilates plastically and stays on the line): D is the
+// derivative from dgamma < 0, the branch the step takes. Its dgamma column
+// against second-order one-sided differences from that side, its du column
+// against central ones; clean as central_fd.
+FdResult backward_fd(const Model &m, const State &s0, double du, double tol) {
+  auto run = [&](double a, double b, long &events, std::uint32_t &flags, bool &ok) {
+    State s = s0;
+    StepStats st;
+    ok = step(m, s, a, b, tol, &st) == Status::ok;
+    events = st.events;
+    flags = s.flags;
+    return Vector2(s.tau, s.sigma);
+  };
+  long e0, e1, e2;
+  std::uint32_t f0, f1, f2;
+  bool o0, o1, o2;
+  const Vector2 z0 = run(0.0, du, e0, f0, o0);
+  bool clean = o0;
+  Matrix2 D[2];
+  for (int k = 0; k < 2; ++k) {
+    const double h = (k == 0 ? 1e-4 : 2e-4) * std::fabs(du);
+    const Vector2 a = run(-h, du, e1, f1, o1), b = run(-2 * h, du, e2, f2, o2);
+    clean = clean && o1 && o2 && e1 == e0 && e2 == e0 && f1 == f0 && f2 == f0;
+    D[k].col(0) = (3.0 * z0 - 4.0 * a + b) / (2 * h);
+    const Vector2 p = run(0.0, du + h, e1, f1, o1), q = run(0.0, du - h, e2, f2, o2);
+    clean = clean && o1 && o2 && e1 == e0 && e2 == e0 && f1 == f0 && f2 == f0;
+    D[k].col(1) = (p - q) / (2 * h);
+  }
+  clean = clean && max_abs(D[0] - D[1]) <= 1e-6 * max_abs(D[0]) + 1e-12;
+  return {D[0], clean};
+}
+
 // Start classes of the random cases.
 enum Start { below, on_line, onto_line, after_slide, start_count };
 const char *start_names[start_count] = {"below the line", "on the line", "crossing onto it", "on it after sliding"};
@@ -241,6 +274,10 @@ void test_named(const Variant &v) {
       {1.0, 2.0, 3.0, 0.3, -0.01, "slide after 3 mm"},
       {1.0, 1.0, 1.0, -0.05, 0.0, "reversal off the line"},
       {0.5, 0.5, 0.0, 2.0, 0.0, "long shear from inside"},
+      {0.5, 1.0, 0.0, 0.0, 0.05, "closure (s integration)"},  // dgamma = 0: one-sided FD
+      {1.0, 2.0, 2.0, 0.0, 0.02, "closure on the line after sliding"},
+      {1.0, 2.0, 2.0, 0.0, -0.02, "opening on the line after sliding"},
+      {0.5, 0.3, 0.5, 0.01, -0.3, "opening towards the apex"},
   };
   for (const Case &c : cases) {
     State s;
@@ -253,11 +290,12 @@ void test_named(const Variant &v) {
     CHECK(step_tangent(m, a, c.dg, c.du, tol, D, &st) == Status::ok);
     CHECK(step(m, b, c.dg, c.du, tol) == Status::ok);
     CHECK(std::memcmp(&a, &b, sizeof a) == 0);
-    const FdResult fd = central_fd(m, s, c.dg, c.du, tol);
+    const FdResult fd = c.dg == 0.0 ? backward_fd(m, s, c.du, tol) : central_fd(m, s, c.dg, c.du, tol);
     const double err = max_abs(D - fd.D) / std::max(max_abs(fd.D), 1e-300);
-    std::printf("  %-22s %-28s events %ld slide %.4g -> %.4g, clean %d, rel err %.3g\n", v.name, c.what, st.events,
+    std::printf("  %-22s %-34s events %ld slide %.4g -> %.4g, clean %d, rel err %.3g\n", v.name, c.what, st.events,
                 s.slide, a.slide, fd.clean, err);
-    if (fd.clean) CHECK(err <= 1e-6);
+    // one-sided differences: h^2 truncation and tol-level noise / h, 10x the central ones'
+    if (fd.clean) CHECK(err <= (c.dg == 0.0 ? 1e-5 : 1e-6));
   }
 }
 

@@ -65,9 +65,15 @@ inline Dual hypot(const Dual &a, const Dual &b) {
   if (r.v > 0.0) r.d = (a.v / r.v) * a.d + (b.v / r.v) * b.d;
   return r;
 }
-// std::max(a, 0.0) (a itself at a = +-0): at a = 0 the slope of a > 0, forward
-// shear's one-sided derivative (the kink of a pure normal increment in dgamma).
-inline Dual max0(const Dual &a) { return a.v < 0.0 ? Dual(0.0) : a; }
+// std::max(a, 0.0) (its value: a itself at a = +-0). At a = 0 the slope of
+// a < 0: a pure normal increment (dgamma' = 0) follows the branch of
+// dgamma' < 0 (the forward-shear terms and the rule that forward shear stays
+// on the line act only for dgamma' > 0), so D is that side's derivative.
+inline Dual max0(const Dual &a) {
+  Dual r(a.v < 0.0 ? 0.0 : a.v);
+  if (a.v > 0.0) r.d = a.d;
+  return r;
+}
 
 // The law of Model::extended_law at (sigma, slide), in duals.
 struct DualLaw {
