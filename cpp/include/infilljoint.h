@@ -59,9 +59,10 @@ typedef struct ij_state {
   double u;        /* normal relative displacement, > 0 in closure */
   double gamma;    /* shear relative displacement */
   double opening;  /* internal: extension past sigma = 0 (> 0: open) */
-  double slide;    /* reserved for the dilatancy extension: accumulated sliding on
-                      the Mohr-Coulomb line. This revision sets it to 0 in
-                      ij_state_init and otherwise never reads or writes it. */
+  double slide;    /* accumulated forward sliding on the Mohr-Coulomb line (mm
+                      with the defaults): advanced by models with an extension
+                      on, read by the line-dilatancy extension; 0 from
+                      ij_state_init, unchanged under the paper's relation. */
   uint32_t flags;  /* IJ_FLAG_* */
   uint32_t reserved;
 } ij_state;
@@ -112,7 +113,7 @@ typedef struct ij_state3d {
   double u;              /* normal relative displacement, > 0 in closure */
   double gamma1, gamma2; /* shear relative displacement components */
   double opening;        /* internal: extension past sigma = 0 (> 0: open) */
-  double slide;          /* reserved, as ij_state.slide */
+  double slide;          /* as ij_state.slide */
   uint32_t flags;        /* IJ_FLAG_* */
   uint32_t reserved;
 } ij_state3d;
