@@ -227,6 +227,52 @@ void test_2d_and_substeps() {
   }
 }
 
+// A zero increment in one call (ij_step, ij_step3d) skips the integrator
+// where detail::zero_increment says it may: there the same status and bits
+// as the scalar step, for states from sigma 1e-300 to 1e300 MPa, |tau| from
+// 0 to the line (and a rounding past it), -0 fields and increments, normal
+// exponents up to near 1 (the scalar step's sigma^(1-n) round trip).
+void test_zero_increments() {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const double near_line[] = {0.0, 0.5, 1.0 - 1e-9, 1.0 - 1e-11, 1.0 - 1e-13, 1.0 - 1e-16, 1.0, 1.0 + 1e-13};
+  std::size_t n = 0, n_short = 0, n_same = 0;
+  for (double ne : {1e-3, 1.0 / 3.0, 0.9, 1.0 - 1e-9}) {
+    ij::Model m;
+    ij::Parameters p = m.p;
+    p.normal_exponent = ne;
+    CHECK(m.set(p) == ij::Status::ok);
+    for (int i = 0; i < 4000; ++i) {
+      const double sg = i % 13 == 0 ? std::pow(10.0, -300.0 + 600.0 * U(rng)) : 0.5 * std::pow(40.0, U(rng));
+      const double x = i % 3 == 0 ? near_line[i / 3 % 8] : U(rng), T = x * m.t * sg, a = 2 * ij::pi * U(rng);
+      const double z = i % 5 == 0 ? -0.0 : 0.0;
+      ij::State s;
+      s.tau = (i % 2 ? -1 : 1) * T; s.sigma = sg; s.u = i % 7 == 0 ? -0.0 : U(rng); s.gamma = i % 4 == 0 ? z : U(rng);
+      s.flags = 3;
+      ij::State3D s3;
+      s3.tau1 = T * std::cos(a); s3.tau2 = T * std::sin(a); s3.sigma = sg; s3.u = s.u; s3.gamma1 = s.gamma;
+      s3.gamma2 = i % 6 == 0 ? -0.0 : U(rng); s3.flags = 3;
+      for (double tol : {1e-6, 0.0}) {
+        ij::State a2 = s, b2 = s;
+        ij::State3D a3 = s3, b3 = s3;
+        n += 2;
+        if (ij::detail::zero_increment(m, a2, z, z, tol)) {
+          ++n_short;
+          n_same += ij::step(m, b2, z, z, tol) == ij::Status::ok && same(&a2, &b2, sizeof a2);
+        }
+        if (ij::detail::zero_increment(m, a3, z, 0.0, z, tol)) {
+          ++n_short;
+          n_same += ij::step3d(m, b3, z, 0.0, z, tol) == ij::Status::ok && same(&a3, &b3, sizeof a3);
+        }
+      }
+    }
+  }
+  std::printf("zero increments: %zu of %zu calls skip the integrator, %zu of them as it, bit for bit\n", n_short, n,
+              n_same);
+  CHECK(n_short > n / 3);
+  CHECK(n_same == n_short);
+}
+
 }  // namespace
 
 int main() {
@@ -236,5 +282,6 @@ int main() {
   test_3d_special();
   test_fixed_direction();
   test_2d_and_substeps();
+  test_zero_increments();
   return CHECK_REPORT();
 }

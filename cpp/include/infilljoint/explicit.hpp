@@ -35,6 +35,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <cstddef>
 #include <type_traits>
@@ -170,10 +171,51 @@ inline void tangent_at(const Model &m, double tau, double sigma, double dgamma, 
     }
 }
 
+inline Status check_tolerance(double tol) noexcept {
+  if (!(tol > 0.0 && tol < 1.0)) return std::isfinite(tol) ? Status::invalid_tolerance : Status::non_finite_input;
+  return Status::ok;
+}
+
+// A zero increment at a closed state strictly below the line (every field
+// finite, sigma normal, the paper's relation): what the scalar step does
+// there without the integrator, which takes about ten explicit steps' time
+// to find that nothing moves (5 % zero increments in bench_host made a
+// third of the cost of ij_step3d). advance() checks such a state (it is inside the
+// line: unchanged), selects a mode that is not the line's (zero_line_factor)
+// and restores every field (gamma too), so the flags are cleared;
+// advance3d() then adds the increment to gamma1, gamma2 (-0 + 0 is +0).
+// False: not such a case, the scalar step decides.
+inline bool zero_increment_inside(const Model &m, double T2, double sigma, double rest) noexcept {
+  const ExplicitConstants &c = m.explicit_constants;
+  const double lim = c.zero_line_factor * c.t * sigma;  // lim^2 may overflow: then T2 < it
+  return !c.scalar_only && sigma >= DBL_MIN && sigma <= DBL_MAX && std::isfinite(rest) && T2 < lim * lim;
+}
+inline bool zero_increment(const Model &m, State &s, double dgamma, double du, double tol) noexcept {
+  // rest: NaN if u or gamma is not finite
+  const double rest = s.u * 0.0 + s.gamma * 0.0;
+  if (!(dgamma == 0.0 && du == 0.0 && s.opening == 0.0 && check_tolerance(tol) == Status::ok &&
+        zero_increment_inside(m, s.tau * s.tau, s.sigma, rest)))
+    return false;
+  s.flags = 0;
+  return true;
+}
+inline bool zero_increment(const Model &m, State3D &s, double dgamma1, double dgamma2, double du,
+                           double tol) noexcept {
+  const double rest = s.u * 0.0 + s.gamma1 * 0.0 + s.gamma2 * 0.0;
+  if (!(dgamma1 == 0.0 && dgamma2 == 0.0 && du == 0.0 && s.opening == 0.0 && check_tolerance(tol) == Status::ok &&
+        zero_increment_inside(m, s.tau1 * s.tau1 + s.tau2 * s.tau2, s.sigma, rest)))
+    return false;
+  s.gamma1 += dgamma1;
+  s.gamma2 += dgamma2;
+  s.flags = 0;
+  return true;
+}
+
 // The scalar path of one contact the explicit step left (s updated on success).
 template <class Opts, class Fallback>
 inline Status fallback_one(const Model &m, State &s, double dgamma, double du, double tol) {
   if constexpr (Opts::substepping) {
+    if (zero_increment(m, s, dgamma, du, tol)) return Status::ok;
     return step<Fallback>(m, s, dgamma, du, tol);
   } else {
     // No substepping compiled in: the inputs are still checked so that a bad
@@ -198,6 +240,7 @@ struct FirstFailure {
 template <class Opts>
 inline Status fallback_one(const Model &m, State3D &s, double dgamma1, double dgamma2, double du, double tol) {
   if constexpr (Opts::substepping) {
+    if (zero_increment(m, s, dgamma1, dgamma2, du, tol)) return Status::ok;
     return step3d(m, s, dgamma1, dgamma2, du, tol);
   } else {
     if (!std::isfinite(dgamma1) || !std::isfinite(dgamma2) || !std::isfinite(du)) return Status::non_finite_input;
@@ -305,11 +348,6 @@ ChunkCounts explicit_chunk_path(const ExplicitConstants &c, double tol, std::siz
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
 #endif
-
-inline Status check_tolerance(double tol) noexcept {
-  if (!(tol > 0.0 && tol < 1.0)) return std::isfinite(tol) ? Status::invalid_tolerance : Status::non_finite_input;
-  return Status::ok;
-}
 
 }  // namespace detail
 

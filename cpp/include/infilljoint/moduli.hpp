@@ -45,6 +45,11 @@ struct ExplicitConstants {
   double n_exp = 0, inv_sigma_ref_n = 0, stress_scale = 0;
   double G0 = 0, dG = 0, Gup = 0, Gum = 0, N0 = 0, Ndil = 0, r_dil = 0, r_n = 0;
   double binom[binomial_terms] = {};  // C(n, k)
+  // |tau| < zero_line_factor t sigma: surely below the line for the scalar
+  // step too, which sees sigma through s = sigma^(1-n) and back at a zero
+  // increment (relative error about (1 + 1/(1-n)) ulps; a margin of 10^4
+  // times that). <= 0: never.
+  double zero_line_factor = 0;
   bool scalar_only = false;  // an extension of the relation is on: every contact takes the scalar step
   void set(const Parameters &p, double t_in, double tc_in, double inv_f_norm_in, double log_base,
            double inv_sigma_ref_n_in) {
@@ -57,6 +62,7 @@ struct ExplicitConstants {
     N0 = p.N_gamma0; Ndil = p.N_gamma_dil; r_dil = p.dilatancy_unload_ratio; r_n = p.normal_unload_ratio;
     binom[0] = 1.0;
     for (int k = 1; k < binomial_terms; ++k) binom[k] = binom[k - 1] * (n_exp - (k - 1)) / k;
+    zero_line_factor = 1.0 - 1e-12 * (1.0 + 1.0 / (1.0 - n_exp));
   }
 };
 
