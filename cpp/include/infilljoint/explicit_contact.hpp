@@ -77,8 +77,11 @@ INFILLJOINT_INLINE void eval13(const ExplicitConstants &c, double E, double L, d
   e.Ngm = dil ? c.r_dil * c.Ndil : -c.N0;
   e.Nup = Nx * K * c.inv_sigma_ref_n;
   e.Num = c.r_n * e.Nup;
-  e.dtau = e.Gp * wpg + e.Gm * wmg + e.Gup * wpu + e.Gum * wmu;
-  e.dsigma = e.Ngp * wpg + e.Ngm * wmg + e.Nup * wpu + e.Num * wmu;
+  // (the moduli above are for the tangent) The rates factored by 1 - E and
+  // K, which come last in a contact's dependency chain: a product and a sum
+  // after each, not the sum of four products of the moduli.
+  e.dtau = c.G0 * (wpg + wmg) + (1.0 - E) * (c.Gup_f * wpu + c.Gum_f * wmu - c.dG_f * wpg);
+  e.dsigma = (e.Ngp * wpg + e.Ngm * wmg) + K * ((c.Na_n - c.Nb_n * L) * (wpu + c.r_n * wmu));
 }
 
 // Weights w+- = (d +- d^2/|d|)/2 of eq. 13 for the increment (g, dn).
@@ -139,7 +142,11 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
   vmath::log_split(s_safe, lm, le);
   // The along frame: T = |tau| along e, the along increment g. One division
   // for all reciprocals (a conditional one is not if-converted under
-  // -ftrapping-math); a product outside the normal range is refused.
+  // -ftrapping-math); a product outside the normal range is refused. It
+  // divides by squared norms, 1/|v| as |v|/v^2, so that the square roots run
+  // beside it: the log -> exp chain of (sigma/sigma_ref)^n that waits on it
+  // bounds one contact per call. (Norms below ~1e-75 then leave the normal
+  // range: such contacts take the scalar step.)
   double T, g, inv_n, inv_s, inv_m1, e1 = 1.0, e2 = 0.0, nrm;
   bool prod_ok, frame_ok = true;
   if constexpr (!D3) {
@@ -147,12 +154,14 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
     e1 = o_sel < 0.0 ? -1.0 : 1.0;
     T = e1 * ts1;
     g = e1 * dg1;
-    nrm = std::sqrt(g * g + dn * dn);
-    const double n_safe = zero ? 1.0 : nrm;  // at a zero increment g = dn = 0: the weights vanish
-    const double ns = n_safe * s_safe, prod = ns * (lm + 1.0);
+    const double N2 = g * g + dn * dn;
+    nrm = std::sqrt(N2);
+    // at a zero increment g = dn = 0: the weights vanish
+    const double N2_safe = zero ? 1.0 : N2, n_safe = zero ? 1.0 : nrm;
+    const double sm = s_safe * (lm + 1.0), prod = N2_safe * sm;
     prod_ok = (prod >= DBL_MIN) & (prod <= DBL_MAX);
     const double r = 1.0 / (prod_ok ? prod : 1.0);
-    inv_n = r * s_safe * (lm + 1.0); inv_s = r * n_safe * (lm + 1.0); inv_m1 = r * ns;
+    inv_n = n_safe * (r * sm); inv_s = r * N2_safe * (lm + 1.0); inv_m1 = r * N2_safe * s_safe;
   } else {
     // e = v/|v| with v = tau, else the shear increment, else any axis
     const double T2 = ts1 * ts1 + ts2 * ts2, A2 = dg1 * dg1 + dg2 * dg2;
@@ -162,14 +171,15 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
     const double V2 = by_tau ? T2 : (by_a ? A2 : 1.0), V = std::sqrt(V2);
     T = by_tau ? V : 0.0;
     const double av = dg1 * v1 + dg2 * v2;  // g = av / V, |(g, dn)| = q / V
-    const double q = std::sqrt(av * av + dn * dn * V2);  // (V2, not V * V: the two roots in parallel)
+    const double Q2 = av * av + dn * dn * V2, q = std::sqrt(Q2);  // (V2, not V * V: the roots in parallel)
     nrm = q;
-    const double q_safe = zero ? 1.0 : q;
-    const double qV = q_safe * V, sm = s_safe * (lm + 1.0), prod = qV * sm;
+    const double Q2_safe = zero ? 1.0 : Q2, q_safe = zero ? 1.0 : q;
+    const double QV2 = Q2_safe * V2, sm = s_safe * (lm + 1.0), prod = QV2 * sm;
     prod_ok = (prod >= DBL_MIN) & (prod <= DBL_MAX);
     const double r = 1.0 / (prod_ok ? prod : 1.0);
-    const double inv_V = r * q_safe * sm;
-    inv_n = V * (r * V * sm); inv_s = r * qV * (lm + 1.0); inv_m1 = r * qV * s_safe;
+    const double inv_V = V * (r * Q2_safe * sm);  // V / V2
+    inv_n = V * q_safe * (r * V2 * sm);  // V / q = V q / Q2
+    inv_s = r * QV2 * (lm + 1.0); inv_m1 = r * QV2 * s_safe;
     e1 = v1 * inv_V; e2 = v2 * inv_V;
     g = av * inv_V;
   }
@@ -236,17 +246,18 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
     Weights w1 = w0;
     double f1 = e1, f2 = e2, g1 = g;  // the frame at the end point
     if constexpr (D3) {
-      // e1 = tau1/T1, g1 = a . e1, |(g1, dn)| = q1 / T1: one division
+      // e1 = tau1/T1, g1 = a . e1, |(g1, dn)| = q1 / T1: one division, by
+      // squares (as at the start: the roots beside it)
       const double av1 = dg1 * t11 + dg2 * t12;
-      const double q1 = std::sqrt(av1 * av1 + dn * dn * T1sq);
-      const double q1s = zero ? 1.0 : q1, p1 = T1 * q1s;
+      const double Q1 = av1 * av1 + dn * dn * T1sq, q1 = std::sqrt(Q1);
+      const double Q1s = zero ? 1.0 : Q1, q1s = zero ? 1.0 : q1, p1 = T1sq * Q1s;
       const bool p1_ok = (p1 >= DBL_MIN) & (p1 <= DBL_MAX);
       ok = ok & p1_ok;
       const double r1 = 1.0 / (p1_ok ? p1 : 1.0);
-      const double inv_T1 = r1 * q1s;
+      const double inv_T1 = T1 * (r1 * Q1s);  // T1 / T1sq
       f1 = t11 * inv_T1; f2 = t12 * inv_T1;
       g1 = av1 * inv_T1;
-      w1 = weights(g1, dn, T1 * (r1 * T1));
+      w1 = weights(g1, dn, T1 * q1s * (r1 * T1sq));  // T1 / q1 = T1 q1 / Q1
     }
     Eval ev1;
     eval13(c, E1, L1, K1, dil, w1.pg, w1.mg, w1.pu, w1.mu, ev1);

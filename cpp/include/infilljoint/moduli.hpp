@@ -44,6 +44,8 @@ struct ExplicitConstants {
   double N_a = 0, N_b = 0;  // N(x) = N_a - N_b exp(ln(base) x / t)
   double n_exp = 0, inv_sigma_ref_n = 0, stress_scale = 0;
   double G0 = 0, dG = 0, Gup = 0, Gum = 0, N0 = 0, Ndil = 0, r_dil = 0, r_n = 0;
+  double dG_f = 0, Gup_f = 0, Gum_f = 0;  // dG, Gup, Gum / (1 - e^-1): the factors of 1 - exp(-x/t)
+  double Na_n = 0, Nb_n = 0;              // N_a, N_b sigma_ref^-n: the factors of (sigma)^n
   double binom[binomial_terms] = {};  // C(n, k)
   // |tau| < zero_line_factor t sigma: surely below the line for the scalar
   // step too, which sees sigma through s = sigma^(1-n) and back at a zero
@@ -60,6 +62,8 @@ struct ExplicitConstants {
     n_exp = p.normal_exponent; inv_sigma_ref_n = inv_sigma_ref_n_in; stress_scale = p.sigma_ref;
     G0 = p.G_gamma0; dG = p.G_gamma0 - p.G_gammaf; Gup = p.G_u_max_plus; Gum = p.G_u_max_minus;
     N0 = p.N_gamma0; Ndil = p.N_gamma_dil; r_dil = p.dilatancy_unload_ratio; r_n = p.normal_unload_ratio;
+    dG_f = dG * inv_f_norm; Gup_f = Gup * inv_f_norm; Gum_f = Gum * inv_f_norm;
+    Na_n = N_a * inv_sigma_ref_n; Nb_n = N_b * inv_sigma_ref_n;
     binom[0] = 1.0;
     for (int k = 1; k < binomial_terms; ++k) binom[k] = binom[k - 1] * (n_exp - (k - 1)) / k;
     zero_line_factor = 1.0 - 1e-12 * (1.0 + 1.0 / (1.0 - n_exp));
