@@ -211,9 +211,11 @@ inline bool zero_increment(const Model &m, State3D &s, double dgamma1, double dg
   return true;
 }
 
-// The scalar path of one contact the explicit step left (s updated on success).
+// The scalar path of one contact the explicit step left (s updated on
+// success). Out of line, as explicit_retry: inlined into a single-contact
+// call it took the registers of the explicit step.
 template <class Opts, class Fallback>
-inline Status fallback_one(const Model &m, State &s, double dgamma, double du, double tol) {
+INFILLJOINT_NOINLINE Status fallback_one(const Model &m, State &s, double dgamma, double du, double tol) {
   if constexpr (Opts::substepping) {
     if (zero_increment(m, s, dgamma, du, tol)) return Status::ok;
     return step<Fallback>(m, s, dgamma, du, tol);
@@ -238,7 +240,8 @@ struct FirstFailure {
 
 // The scalar 3D path of one contact (s updated on success).
 template <class Opts>
-inline Status fallback_one(const Model &m, State3D &s, double dgamma1, double dgamma2, double du, double tol) {
+INFILLJOINT_NOINLINE Status fallback_one(const Model &m, State3D &s, double dgamma1, double dgamma2, double du,
+                                         double tol) {
   if constexpr (Opts::substepping) {
     if (zero_increment(m, s, dgamma1, dgamma2, du, tol)) return Status::ok;
     return step3d(m, s, dgamma1, dgamma2, du, tol);
@@ -505,6 +508,31 @@ Status explicit_batch3d(const Model &m, std::size_t n, State3D *states, const do
 
 namespace detail {
 
+// The substeps of one contact whose one step predicted them (code r):
+// the predicted count, then 64; M receives the count of the last try. Out
+// of line: inlined, its state kept more of the one step's values on the
+// stack (SSE has 16 registers), and it is rare at explicit-size increments.
+template <class Opts, bool D3>
+INFILLJOINT_NOINLINE ContactCode explicit_retry(const ExplicitConstants &c, double tol, double &tau1, double &tau2,
+                                                double &sigma, double &u, double &gamma1, double &gamma2,
+                                                double opening, double dg1, double dg2, double dn, ContactCode r,
+                                                int &M) noexcept {
+  double J[4];
+  auto split = [&](auto K) {
+    M = decltype(K)::value;
+    return explicit_substeps<Opts, D3, decltype(K)::value>(c, tol, tau1, tau2, sigma, u, gamma1, gamma2, opening,
+                                                           dg1, dg2, dn, J);
+  };
+  switch (r) {
+    case contact_split2: r = split(std::integral_constant<int, 2>{}); break;
+    case contact_split4: r = split(std::integral_constant<int, 4>{}); break;
+    case contact_split8: r = split(std::integral_constant<int, 8>{}); break;
+    case contact_split16: r = split(std::integral_constant<int, 16>{}); break;
+    default: break;
+  }
+  return r != contact_done ? split(std::integral_constant<int, rescue_substeps>{}) : r;
+}
+
 // One contact through the same path as a batch (the same bits): the one
 // step, the predicted substeps, else scalar(). Zero increments take the scalar
 // step too (it checks the state and sets the flags, as one call always did).
@@ -521,20 +549,8 @@ Status explicit_one(const Model &m, double tol, double &tau1, double &tau2, doub
   int M = 1;
   ContactCode r = explicit_substeps<Opts, D3, 1>(c, tol, tau1, tau2, sigma, u, gamma1, gamma2, opening, dg1, dg2, dn, J);
   if constexpr (Opts::substepping) {
-    auto split = [&](auto K) {
-      M = decltype(K)::value;
-      return explicit_substeps<Opts, D3, decltype(K)::value>(c, tol, tau1, tau2, sigma, u, gamma1, gamma2, opening,
-                                                             dg1, dg2, dn, J);
-    };
-    const bool rescue = r >= contact_split2;  // the start is inside the explicit domain
-    switch (r) {
-      case contact_split2: r = split(std::integral_constant<int, 2>{}); break;
-      case contact_split4: r = split(std::integral_constant<int, 4>{}); break;
-      case contact_split8: r = split(std::integral_constant<int, 8>{}); break;
-      case contact_split16: r = split(std::integral_constant<int, 16>{}); break;
-      default: break;
-    }
-    if (rescue && r != contact_done) r = split(std::integral_constant<int, rescue_substeps>{});
+    if (r >= contact_split2)  // the start is inside the explicit domain
+      r = explicit_retry<Opts, D3>(c, tol, tau1, tau2, sigma, u, gamma1, gamma2, opening, dg1, dg2, dn, r, M);
   }
   if (taken) *taken = r == contact_done ? M : 0;
   if (r != contact_done) return scalar();
