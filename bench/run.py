@@ -305,18 +305,23 @@ def plot_wp3d(rows, img_dir):
 # What bounds an issue-12 target where this run does not meet it (by the
 # target's name; the numbers are in the table).
 BOUNDS = {
-    "ij_step /": "one contact per call is bound by the latency of one Heun step's dependency chain (a division "
-                 "and square roots, log -> exp -> moduli at the start, the end point's series, the error test), "
-                 "which the batch hides by stepping 8 contacts per vector and many in flight. The polynomials are "
-                 "evaluated in Estrin's scheme to shorten that chain (about 18 % off the one-contact step in a "
-                 "CPU-time microbenchmark of the header path); the rest is the relation's own arithmetic.",
-    "ij_step3d /": "as ij_step; the 3D step adds a second division and two square roots (the end point's frame) "
-                   "to the chain.",
-    "jmodel run()": "memory, not arithmetic: with all sub-contacts in L2 (bench_host main 2000) run() costs "
-                    "1.0-1.1x ij_step3d; with more, each call misses on the host's State (in the bench host one "
-                    "deque node of 512 bytes per sub-contact) and on the clone's object, where ij_step3d reads a "
-                    "72-byte ij_state3d from a contiguous array. The clones share one immutable property set and "
-                    "model (was about 1 KB per clone); the host's State is the host's.",
+    "ij_step /": "one contact per call: one Heun step of about 780 instructions with no other contact beside it "
+                 "(the batch steps 4 to 8 per vector). Measured on the header path (CPU time, A/B in one "
+                 "process): taking the log -> exp chain of sigma^n out entirely saved only 6-8 %, so the call is "
+                 "bound by its instruction count and register spills more than by one dependency chain; keeping "
+                 "GCC from spilling the step's values (the substep retry and the scalar fallback out of line) "
+                 "saved 10-20 %; compiling the call for AVX2 (blends, 3-operand forms) nothing. Zero increments "
+                 "(5 % of the contacts here) took a third of the time in the integrator until they were "
+                 "short-cut (detail::zero_increment).",
+    "ij_step3d /": "as ij_step; the 3D step has about 1000 instructions (the end point's frame adds two square "
+                   "roots and a division).",
+    "jmodel run()": "the shim's own work and memory: beside ij_step3d's ~1000 instructions run() spends ~500 "
+                    "(ij_state3d_project; the frame of tau and ds: three norms and four divisions; forces and "
+                    "flags), and out of L2 each call misses on the host's State (in the bench host one deque node "
+                    "of 512 bytes per sub-contact) and on the clone's object, where ij_step3d reads a 72-byte "
+                    "ij_state3d from a contiguous array. With the sub-contacts in L2 (bench_host main 20000) run() "
+                    "costs 2.1x ij_step3d: 1.3x before ij_step3d stopped running the integrator for zero "
+                    "increments, which run() skips itself (run() did not change).",
     "ij_step_batch at increments 0.001": "about half the contacts need 2 to 16 explicit substeps at 1e-3 mm "
                                          "(their Euler estimate grows like the square of the increment), and "
                                          "each substep costs a full explicit step.",
