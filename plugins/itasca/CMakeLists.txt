@@ -92,6 +92,18 @@ if(INFILLJOINT_BUILD_TESTS AND UNIX)  # the test host loads the plugin with dlop
   add_test(NAME jmodel_save_restore COMMAND jmodel_host restore ${_plugin})
   add_test(NAME jmodel_incline COMMAND jmodel_host incline ${_plugin})
 
+  # run()'s in-domain test against the plugin without it (ij_state3d_project
+  # on every call): the same bits (tests/jmodel_inside.cpp).
+  infilljoint_jmodel(jmodelinfilljoint_standin_ref ${CMAKE_CURRENT_SOURCE_DIR}/sdk-standin)
+  target_compile_definitions(jmodelinfilljoint_standin_ref PRIVATE IJ_JMODEL_NO_INSIDE_TEST)
+  set_target_properties(jmodelinfilljoint_standin_ref PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/standin-ref)
+  target_link_libraries(jmodelinfilljoint_standin_ref PRIVATE jmodels_standin)
+  add_executable(jmodel_inside tests/jmodel_inside.cpp)
+  target_link_libraries(jmodel_inside PRIVATE jmodels_standin ${CMAKE_DL_LIBS})
+  target_include_directories(jmodel_inside PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_dependencies(jmodel_inside jmodelinfilljoint_standin jmodelinfilljoint_standin_ref)
+  add_test(NAME jmodel_inside COMMAND jmodel_inside ${_plugin} $<TARGET_FILE:jmodelinfilljoint_standin_ref>)
+
   # The independent stand-in (sdk-standin-indep/README.md): written apart from
   # the two above from the same public headers, with their include layout and
   # their Linux macro __LINUX (which the plugin must get from

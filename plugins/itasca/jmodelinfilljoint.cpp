@@ -2,6 +2,7 @@
 #include "jmodelinfilljoint.h"
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -50,8 +51,6 @@ std::size_t parameter_index(const char *name) {
   return n_parameters;  // not reached for the names used here
 }
 
-bool finite(const DVect3 &v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
-
 // A model of the C ABI holding v (SI), or the failing code and index. The
 // only pairwise rule is phi_c < phi: phi_c goes to 0 first and is set last,
 // so any order of setProperty calls is accepted as long as the set is valid.
@@ -81,13 +80,34 @@ ij_model *make_model(const std::vector<Double> &v, int &code, std::size_t &bad) 
   return m;
 }
 
+// A host state with 0 <= |tau| < inside_t sigma (and sigma finite, the
+// joint closed) is inside the relation's domain: ij_state3d_project would
+// leave it as it is, so run() does not call it. inside_t is at most the
+// relation's tan(phi) at any point: without the log law of phi (dphi_deg =
+// 0) the line's slope is tan(phi) plus a dilatancy term >= 0 (Model::law),
+// less a margin for the rounding of tan (10^-9, far above the few ulps by
+// which two evaluations of tan(phi_deg pi / 180) could differ); with dphi_deg
+// > 0 it is 0 (the test never passes; project decides). k <= t is all it
+// needs: rounding is monotone, so k sigma <= t sigma as computed.
+#ifdef IJ_JMODEL_NO_INSIDE_TEST
+constexpr bool no_inside_test = true;
+#else
+constexpr bool no_inside_test = false;
+#endif
+Double inside_slope(const std::vector<Double> &v) {
+  if (v[parameter_index("dphi_deg")] != 0.0) return 0.0;
+  return std::tan(v[parameter_index("phi_deg")] * 3.14159265358979323846 / 180.0) * (1.0 - 1e-9);
+}
+
 }  // namespace
 
 struct JModelInfillJoint::Adopted {
   std::vector<Double> values;  // as values()
   ij_model *model;
   Double tol;                  // values[n_parameters]
-  Adopted(const std::vector<Double> &v, ij_model *m) : values(v), model(m), tol(v[n_parameters]) {}
+  Double inside_t;             // inside_slope(values), 0 if IJ_JMODEL_NO_INSIDE_TEST (the tests' reference)
+  Adopted(const std::vector<Double> &v, ij_model *m)
+      : values(v), model(m), tol(v[n_parameters]), inside_t(no_inside_test ? 0.0 : inside_slope(v)) {}
   Adopted(const Adopted &) = delete;
   Adopted &operator=(const Adopted &) = delete;
   ~Adopted() { ij_model_destroy(model); }
@@ -240,10 +260,15 @@ Double JModelInfillJoint::getMaxShearStiffness() const {
 void JModelInfillJoint::run(UByte dim, State *s) {
   if (!s) fail(IJ_E_NULL, "run: no state");
   JointModel::run(dim, s);  // initialize() after a property change
+  // Asked before the state is read: no values are live across the host's
+  // virtual call (a degenerate subcontact does not use it).
+  const bool energy = energy_on_ || s->trackEnergy();
   const Double A = s->area_, Fn0 = s->normal_force_, dn = s->normal_disp_inc_;
   const DVect3 Fs0 = s->shear_force_, ds = s->shear_disp_inc_;
-  if (!std::isfinite(A) || !std::isfinite(Fn0) || !std::isfinite(dn) || !finite(Fs0) || !finite(ds))
-    fail(IJ_E_NONFINITE, "run: area, force or displacement increment of the subcontact");
+  // All finite: x * 0 is 0 for each (NaN for an infinite or NaN x).
+  const Double zero = (A * 0.0 + Fn0 * 0.0 + dn * 0.0) + (Fs0.x() * 0.0 + Fs0.y() * 0.0 + Fs0.z() * 0.0) +
+                      (ds.x() * 0.0 + ds.y() * 0.0 + ds.z() * 0.0);
+  if (!(zero == 0.0)) fail(IJ_E_NONFINITE, "run: area, force or displacement increment of the subcontact");
   if (A < 0.0) fail(IJ_E_STATE, "run: the subcontact area must be >= 0, got " + std::to_string(A));
   if (A == 0.0) {  // a degenerate subcontact carries no force and defines no stress: the relation's
                    // own state waits for the next call with an area
@@ -280,8 +305,14 @@ void JModelInfillJoint::run(UByte dim, State *s) {
   j.slide = slide_;
   j.flags = flags_;
   std::uint32_t projected = 0;
-  if (const int rc = ij_state3d_project(adopted_->model, &j, &projected)) fail(rc, "run: host state");
-  const ij_state3d start = j;
+  // Certainly inside (Adopted::inside_t): what ij_state3d_project would
+  // leave unchanged (tau2 = gamma = 0, tm >= 0; tm < inside_t sigma with
+  // sigma finite makes tm finite and sigma > 0).
+  const bool inside = j.opening == 0.0 && j.tau1 < adopted_->inside_t * j.sigma && j.sigma <= DBL_MAX &&
+                      j.u * 0.0 == 0.0;
+  if (!inside)
+    if (const int rc = ij_state3d_project(adopted_->model, &j, &projected)) fail(rc, "run: host state");
+  const Double start_tau1 = j.tau1, start_sigma = j.sigma, start_opening = j.opening;
   if (d1 != 0.0 || d2 != 0.0 || dn != 0.0) {
     if (const int rc = ij_step3d(adopted_->model, &j, d1, d2, -dn, adopted_->tol)) fail(rc, "run: step");
   } else {
@@ -293,7 +324,7 @@ void JModelInfillJoint::run(UByte dim, State *s) {
   // dnop_ as Itasca's models: the whole increment, except on the call that
   // separates a closed joint: the part before separation.
   Double dnop = dn;
-  if (start.opening == 0.0 && j.opening > 0.0 && dn > 0.0) dnop = std::min(dn, std::max(0.0, dn - j.opening));
+  if (start_opening == 0.0 && j.opening > 0.0 && dn > 0.0) dnop = std::min(dn, std::max(0.0, dn - j.opening));
 
   UInt bits = s->state_;
   if (bits & slip_now) bits |= slip_past;
@@ -302,9 +333,9 @@ void JModelInfillJoint::run(UByte dim, State *s) {
   if ((j.flags & IJ_FLAG_SLIDING) || (projected & IJ_PROJECT_LINE)) bits |= slip_now;
   if ((j.flags & IJ_FLAG_OPEN) || (projected & IJ_PROJECT_TENSION)) bits |= tension_now;
 
-  if (energy_on_ || s->trackEnergy()) {
+  if (energy) {
     energy_on_ = true;
-    const DVect3 Fs_start = e1 * (-A * start.tau1);
+    const DVect3 Fs_start = e1 * (-A * start_tau1);
     if (j.flags & IJ_FLAG_SLIDING) energy_[kwESlip - 1] -= (Fs_start + Fs1) * 0.5 | ds;
     double P[4], M[4];
     const Double tau = std::hypot(j.tau1, j.tau2);
@@ -324,7 +355,7 @@ void JModelInfillJoint::run(UByte dim, State *s) {
   opening_ = j.opening;
   slide_ = j.slide;
   flags_ = j.flags;
-  sigma_peak_ = std::max(start.sigma, j.sigma);
+  sigma_peak_ = std::max(start_sigma, j.sigma);
   if (projected) ++projections_;
 }
 
