@@ -315,13 +315,16 @@ BOUNDS = {
                  "short-cut (detail::zero_increment).",
     "ij_step3d /": "as ij_step; the 3D step has about 1000 instructions (the end point's frame adds two square "
                    "roots and a division).",
-    "jmodel run()": "the shim's own work and memory: beside ij_step3d's ~1000 instructions run() spends ~500 "
-                    "(ij_state3d_project; the frame of tau and ds: three norms and four divisions; forces and "
-                    "flags), and out of L2 each call misses on the host's State (in the bench host one deque node "
-                    "of 512 bytes per sub-contact) and on the clone's object, where ij_step3d reads a 72-byte "
-                    "ij_state3d from a contiguous array. With the sub-contacts in L2 (bench_host main 20000) run() "
-                    "costs 2.1x ij_step3d: 1.3x before ij_step3d stopped running the integrator for zero "
-                    "increments, which run() skips itself (run() did not change).",
+    "jmodel run()": "the shim's own work and memory: beside ij_step3d's ~1000 instructions run() spends ~270 "
+                    "(the frame of tau and ds: three norms and three divisions, kept as they are for the same "
+                    "bits; forces, flags; ij_state3d_project only for a host state not certainly inside), and out "
+                    "of L2 each call misses on the host's State (in the bench host one deque node of 512 bytes per "
+                    "sub-contact) and on the clone's object, where ij_step3d reads a 72-byte ij_state3d from a "
+                    "contiguous array. Instructions per call (callgrind, bench_host main 20000 1): run() 1275, "
+                    "1451 before it skipped ij_state3d_project for states certainly inside; ij_step3d 1005. With "
+                    "the sub-contacts in L2 (bench_host main 20000) run() costs 1.6x ij_step3d (2.0 before that "
+                    "test; 1.3 before ij_step3d stopped running the integrator for zero increments, which run() "
+                    "skips itself), out of L2 (main 200000) 2.2x (2.65).",
     "ij_step_batch at increments 0.001": "about half the contacts need 2 to 16 explicit substeps at 1e-3 mm "
                                          "(their Euler estimate grows like the square of the increment), and "
                                          "each substep costs a full explicit step.",
