@@ -35,6 +35,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <cstddef>
 #include <type_traits>
@@ -170,10 +171,53 @@ inline void tangent_at(const Model &m, double tau, double sigma, double dgamma, 
     }
 }
 
-// The scalar path of one contact the explicit step left (s updated on success).
+inline Status check_tolerance(double tol) noexcept {
+  if (!(tol > 0.0 && tol < 1.0)) return std::isfinite(tol) ? Status::invalid_tolerance : Status::non_finite_input;
+  return Status::ok;
+}
+
+// A zero increment at a closed state strictly below the line (every field
+// finite, sigma normal, the paper's relation): what the scalar step does
+// there without the integrator, which takes about ten explicit steps' time
+// to find that nothing moves (5 % zero increments in bench_host made a
+// third of the cost of ij_step3d). advance() checks such a state (it is inside the
+// line: unchanged), selects a mode that is not the line's (zero_line_factor)
+// and restores every field (gamma too), so the flags are cleared;
+// advance3d() then adds the increment to gamma1, gamma2 (-0 + 0 is +0).
+// False: not such a case, the scalar step decides.
+inline bool zero_increment_inside(const Model &m, double T2, double sigma, double rest) noexcept {
+  const ExplicitConstants &c = m.explicit_constants;
+  const double lim = c.zero_line_factor * c.t * sigma;  // lim^2 may overflow: then T2 < it
+  return !c.scalar_only && sigma >= DBL_MIN && sigma <= DBL_MAX && std::isfinite(rest) && T2 < lim * lim;
+}
+inline bool zero_increment(const Model &m, State &s, double dgamma, double du, double tol) noexcept {
+  // rest: NaN if u or gamma is not finite
+  const double rest = s.u * 0.0 + s.gamma * 0.0;
+  if (!(dgamma == 0.0 && du == 0.0 && s.opening == 0.0 && check_tolerance(tol) == Status::ok &&
+        zero_increment_inside(m, s.tau * s.tau, s.sigma, rest)))
+    return false;
+  s.flags = 0;
+  return true;
+}
+inline bool zero_increment(const Model &m, State3D &s, double dgamma1, double dgamma2, double du,
+                           double tol) noexcept {
+  const double rest = s.u * 0.0 + s.gamma1 * 0.0 + s.gamma2 * 0.0;
+  if (!(dgamma1 == 0.0 && dgamma2 == 0.0 && du == 0.0 && s.opening == 0.0 && check_tolerance(tol) == Status::ok &&
+        zero_increment_inside(m, s.tau1 * s.tau1 + s.tau2 * s.tau2, s.sigma, rest)))
+    return false;
+  s.gamma1 += dgamma1;
+  s.gamma2 += dgamma2;
+  s.flags = 0;
+  return true;
+}
+
+// The scalar path of one contact the explicit step left (s updated on
+// success). Out of line, as explicit_retry: inlined into a single-contact
+// call it took the registers of the explicit step.
 template <class Opts, class Fallback>
-inline Status fallback_one(const Model &m, State &s, double dgamma, double du, double tol) {
+INFILLJOINT_NOINLINE Status fallback_one(const Model &m, State &s, double dgamma, double du, double tol) {
   if constexpr (Opts::substepping) {
+    if (zero_increment(m, s, dgamma, du, tol)) return Status::ok;
     return step<Fallback>(m, s, dgamma, du, tol);
   } else {
     // No substepping compiled in: the inputs are still checked so that a bad
@@ -196,8 +240,10 @@ struct FirstFailure {
 
 // The scalar 3D path of one contact (s updated on success).
 template <class Opts>
-inline Status fallback_one(const Model &m, State3D &s, double dgamma1, double dgamma2, double du, double tol) {
+INFILLJOINT_NOINLINE Status fallback_one(const Model &m, State3D &s, double dgamma1, double dgamma2, double du,
+                                         double tol) {
   if constexpr (Opts::substepping) {
+    if (zero_increment(m, s, dgamma1, dgamma2, du, tol)) return Status::ok;
     return step3d(m, s, dgamma1, dgamma2, du, tol);
   } else {
     if (!std::isfinite(dgamma1) || !std::isfinite(dgamma2) || !std::isfinite(du)) return Status::non_finite_input;
@@ -305,11 +351,6 @@ ChunkCounts explicit_chunk_path(const ExplicitConstants &c, double tol, std::siz
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
 #endif
-
-inline Status check_tolerance(double tol) noexcept {
-  if (!(tol > 0.0 && tol < 1.0)) return std::isfinite(tol) ? Status::invalid_tolerance : Status::non_finite_input;
-  return Status::ok;
-}
 
 }  // namespace detail
 
@@ -467,6 +508,31 @@ Status explicit_batch3d(const Model &m, std::size_t n, State3D *states, const do
 
 namespace detail {
 
+// The substeps of one contact whose one step predicted them (code r):
+// the predicted count, then 64; M receives the count of the last try. Out
+// of line: inlined, its state kept more of the one step's values on the
+// stack (SSE has 16 registers), and it is rare at explicit-size increments.
+template <class Opts, bool D3>
+INFILLJOINT_NOINLINE ContactCode explicit_retry(const ExplicitConstants &c, double tol, double &tau1, double &tau2,
+                                                double &sigma, double &u, double &gamma1, double &gamma2,
+                                                double opening, double dg1, double dg2, double dn, ContactCode r,
+                                                int &M) noexcept {
+  double J[4];
+  auto split = [&](auto K) {
+    M = decltype(K)::value;
+    return explicit_substeps<Opts, D3, decltype(K)::value>(c, tol, tau1, tau2, sigma, u, gamma1, gamma2, opening,
+                                                           dg1, dg2, dn, J);
+  };
+  switch (r) {
+    case contact_split2: r = split(std::integral_constant<int, 2>{}); break;
+    case contact_split4: r = split(std::integral_constant<int, 4>{}); break;
+    case contact_split8: r = split(std::integral_constant<int, 8>{}); break;
+    case contact_split16: r = split(std::integral_constant<int, 16>{}); break;
+    default: break;
+  }
+  return r != contact_done ? split(std::integral_constant<int, rescue_substeps>{}) : r;
+}
+
 // One contact through the same path as a batch (the same bits): the one
 // step, the predicted substeps, else scalar(). Zero increments take the scalar
 // step too (it checks the state and sets the flags, as one call always did).
@@ -483,20 +549,8 @@ Status explicit_one(const Model &m, double tol, double &tau1, double &tau2, doub
   int M = 1;
   ContactCode r = explicit_substeps<Opts, D3, 1>(c, tol, tau1, tau2, sigma, u, gamma1, gamma2, opening, dg1, dg2, dn, J);
   if constexpr (Opts::substepping) {
-    auto split = [&](auto K) {
-      M = decltype(K)::value;
-      return explicit_substeps<Opts, D3, decltype(K)::value>(c, tol, tau1, tau2, sigma, u, gamma1, gamma2, opening,
-                                                             dg1, dg2, dn, J);
-    };
-    const bool rescue = r >= contact_split2;  // the start is inside the explicit domain
-    switch (r) {
-      case contact_split2: r = split(std::integral_constant<int, 2>{}); break;
-      case contact_split4: r = split(std::integral_constant<int, 4>{}); break;
-      case contact_split8: r = split(std::integral_constant<int, 8>{}); break;
-      case contact_split16: r = split(std::integral_constant<int, 16>{}); break;
-      default: break;
-    }
-    if (rescue && r != contact_done) r = split(std::integral_constant<int, rescue_substeps>{});
+    if (r >= contact_split2)  // the start is inside the explicit domain
+      r = explicit_retry<Opts, D3>(c, tol, tau1, tau2, sigma, u, gamma1, gamma2, opening, dg1, dg2, dn, r, M);
   }
   if (taken) *taken = r == contact_done ? M : 0;
   if (r != contact_done) return scalar();
