@@ -69,8 +69,15 @@ class Config:
     ctd_after_unload_frac: float = 0.2  # unload to this fraction of sigma0
     rate_check_gamma: float = 2.0      # mm, half-rate CNL at 5 MPa up to here
     servo_alpha: float = 0.25          # proportional gain / stability bound
-    rest_steps: int = 4000             # plate held after a shear leg / before a branch
+    rest_steps: int = 12000            # plate held after a shear leg / before a branch (the drop
+                                       # after 5 mm of CNL at 5 MPa is over in ~4000 steps)
     servo_ni: float = 150.0            # integral time, in time steps
+    # servo of the shear legs (CNL, CNS; not a sample field): gains from the gouge's stiffness
+    # at sigma0 on the virgin CTD (infilljoint.dem.servo). 0: the preparation gains above
+    # (the default: they hold the dense default sample best); 1 for the loose tuned sample
+    servo_load_kpz: float = 0.0        # proportional gain x the gouge's impedance sqrt(rho_b M)
+    servo_load_ti: float = 8.0         # integral time, in wave crossing times H/c of the gouge
+    servo_load_alpha_max: float = 0.8  # cap: k_p dt K_w (1.24 diverged at 5 MPa, docs/dem.md)
     nout: int = 250                    # output (averaging window) in steps
     chunk: int = 500
     thermo_every: int = 20000
@@ -83,7 +90,7 @@ class Config:
                 gamma_max=1.5, cnl_stops=(0.5,), cns_K=(20.0,),
                 cnd_ctd_gamma=0.5, ctd_max=10.0, ctd_after_load_to=8.0,
                 rate_check_gamma=0.5, inertial_number=2.0e-3, relax_steps=3000,
-                ctd_rate_factor=0.25, nout=250, chunk=250)
+                ctd_rate_factor=0.25, nout=250, chunk=250, rest_steps=4000)
         for k, v in kw.items():
             setattr(c, k, v)
         return c
@@ -135,6 +142,10 @@ class Config:
         if not self.inertial_number > 0 or not self.inertial_number_low >= 0:
             raise Refusal(f"inertial_number (--set) must be > 0 and inertial_number_low >= 0 (0: the same), "
                           f"got {self.inertial_number!r}, {self.inertial_number_low!r}")
+        if not (self.servo_load_kpz >= 0 and self.servo_load_ti > 0 and self.servo_load_alpha_max > 0):
+            raise Refusal(f"servo_load_kpz, servo_load_ti, servo_load_alpha_max (--set): must be >= 0, > 0, > 0 "
+                          f"(kpz 0: the preparation gains), got {self.servo_load_kpz!r}, "
+                          f"{self.servo_load_ti!r}, {self.servo_load_alpha_max!r}")
         if not all(r > 0 for r in self.radii) or not self.sigma0_list:
             raise Refusal("radii, sigma0_list (--set): radii must be > 0 and sigma0_list not empty")
 

@@ -74,6 +74,11 @@ def macro_figures(data_dir) -> dict:
         rest = [max(abs(r["dtau_over_sigma"]), abs(r["dsigma_over_sigma"]))
                 for name, r in qs.get("rest", {}).items() if name.startswith("cnl_")]
         fig["rest_relaxation_max"] = max(rest) if rest else math.nan
+        # what still changes over the second half of the rest (runs with rest samples only)
+        late = [max(abs(r["dtau_over_sigma_second_half"]), abs(r["dsigma_over_sigma_second_half"]))
+                for name, r in qs.get("rest", {}).items()
+                if name.startswith("cnl_") and "dsigma_over_sigma_second_half" in r]
+        fig["rest_second_half_max"] = max(late) if late else math.nan
         rh = qs.get("rate_halving") or {}
         fig["rate_halving_dtau"] = rh.get("max_dtau_over_sigma0", math.nan)
     return fig
@@ -126,6 +131,9 @@ def table(fig: dict, title: str = "") -> str:
         rows.append(("rest-phase relaxation, worst CNL leg (% of sigma)", "-",
                      f"{100 * fig['rest_relaxation_max']:.1f}", f"<= {100 * t['rest_relaxation']:g}",
                      "yes" if fig["rest_relaxation_max"] <= t["rest_relaxation"] else "NO"))
+        if math.isfinite(fig.get("rest_second_half_max", math.nan)):
+            rows.append(("rest phase, change over its second half, worst CNL leg (% of sigma)",
+                         "stops", f"{100 * fig['rest_second_half_max']:.2f}", "-", "-"))
         rows.append(("rate halving, max |dtau| / sigma0 (%)", "-",
                      f"{100 * fig['rate_halving_dtau']:.1f}", "noise", "-"))
     w = [max(len(r[i]) for r in rows) for i in range(5)]

@@ -43,12 +43,22 @@ def sig_tag(s):
     return f"sigma{s:02.0f}" if float(s).is_integer() else f"sigma{s:g}"
 
 
-def build_plan(cfg: Config, dv: dict, H: float, lam: float = 1.0, only=None):
+def build_plan(cfg: Config, dv: dict, H: float, lam: float = 1.0, only=None, gains=None):
     """Branches and legs; velocities from the target inertial number.
 
     Displacement targets are given in the paper's (scaled) mm and divided by
     the length scale ``lam`` to get DEM metres; ``only='virgin'`` returns the
-    virgin branch alone, ``only='rest'`` everything else."""
+    virgin branch alone, ``only='rest'`` everything else. ``gains``: a
+    function of sigma0 (Pa) giving the servo gains {"kp", "ki"} of the CNL/CNS
+    legs from it (`servo.loading_gains`); without it the legs use the gains
+    the driver is given (the preparation's)."""
+
+    def leg_gains(s_MPa):
+        if gains is None:
+            return {}
+        g = gains(s_MPa * 1e6)
+        return {"kp": g["kp"], "ki": g["ki"]}
+
     rho = cfg.density
     d = dv["d_mean"]
 
@@ -89,7 +99,8 @@ def build_plan(cfg: Config, dv: dict, H: float, lam: float = 1.0, only=None):
         for k, g in enumerate(g_list):
             b.legs.append(Leg(tag, kind,
                               dict(servo=servo, k_cns=0.0, sig0=s * 1e6,
-                                   v_shear=v_shear(s), gam_stop=g * mm),
+                                   v_shear=v_shear(s), gam_stop=g * mm,
+                                   **(leg_gains(s) if servo else {})),
                               restart_out=(f"{tag}_g{g:g}.restart"
                                            if g != cfg.gamma_max else None),
                               part=k))
@@ -105,7 +116,7 @@ def build_plan(cfg: Config, dv: dict, H: float, lam: float = 1.0, only=None):
         b = Branch(f"cns_{st}_K{K:g}", f"s_{st}.restart", after="virgin")
         b.legs.append(Leg(f"cns_{st}_K{K:g}", "CNS",
                           dict(servo=1, k_cns=K * 1e6 / mm, sig0=s * 1e6,
-                               v_shear=v_shear(s), gam_stop=gmax, K_MPa_mm=K)))
+                               v_shear=v_shear(s), gam_stop=gmax, K_MPa_mm=K, **leg_gains(s))))
         branches.append(b)
     # CTD after CNL shears
     for g in cfg.cnl_stops:
@@ -139,7 +150,7 @@ def build_plan(cfg: Config, dv: dict, H: float, lam: float = 1.0, only=None):
     b.legs.append(Leg(f"ratecheck_cnl_{st}_halfrate", "CNL",
                       dict(servo=1, k_cns=0.0, sig0=s * 1e6,
                            v_shear=0.5 * v_shear(s),
-                           gam_stop=cfg.rate_check_gamma * mm)))
+                           gam_stop=cfg.rate_check_gamma * mm, **leg_gains(s))))
     branches.append(b)
     if only == "virgin":
         branches = branches[:1]
@@ -172,7 +183,8 @@ def branch_driver_text(cfg, branch: Branch, common: dict, servo_gains) -> str:
         else:
             v.update(v_shear=p["v_shear"], gam_stop=p["gam_stop"],
                      servo=p["servo"], sig0=p["sig0"], k_cns=p["k_cns"],
-                     kp=servo_gains["kp"], ki=servo_gains["ki"],
+                     kp=p.get("kp", servo_gains["kp"]), ki=p.get("ki", servo_gains["ki"]),
+                     rest_file=rest_name(leg),
                      rest_steps=(cfg.rest_steps if leg.part == last_part[leg.name]
                                  else 0))
             lines.append(driver_vars(v) + "include ${dem_dir}/leg_shear.in\n")
@@ -185,11 +197,17 @@ def raw_name(leg: Leg) -> str:
     return f"raw_{leg.name}_{leg.part}.txt"
 
 
+def rest_name(leg: Leg) -> str:
+    """The samples of the rest after a shear leg (rows as in raw_name's file)."""
+    return f"rest_{leg.name}_{leg.part}.txt"
+
+
 def write_branch_driver(cfg, branch: Branch, work: Path, common: dict,
                         servo_gains):
     """Writes the branch's driver and removes the raw files it will rewrite."""
     for leg in branch.legs:
         (work / raw_name(leg)).unlink(missing_ok=True)
+        (work / rest_name(leg)).unlink(missing_ok=True)
     path = work / f"br_{branch.name}.in"
     path.write_text(branch_driver_text(cfg, branch, common, servo_gains))
     return path

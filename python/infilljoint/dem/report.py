@@ -11,11 +11,21 @@ from pathlib import Path
 import numpy as np
 
 from ..features import cnd_features, paper_u_at, phi_m_max_deg
+from .collect import read_raw
 from .plan import sig_tag
 
 
 def rest_report(work: Path):
-    """Change of tau and sigma while the plate is held after each shear leg."""
+    """Change of tau and sigma while the plate is held after each shear leg.
+
+    With the rest samples (`rest_*.txt`, written by dem/leg_shear.in) the
+    change is read on block means, as the leg's rows are: from the leg's last
+    row before the stop to the last block of the rest (`dtau_over_sigma`,
+    `dsigma_over_sigma`), and over the second half of the rest
+    (`*_second_half`: the stresses should have stopped evolving there); the
+    instantaneous values at the two ends (screen lines REST0, REST1) are kept
+    as `*_instant`. Without rest samples (runs before them) the instantaneous
+    change is the only one."""
     out = {}
     pat0 = re.compile(r"^REST0 (\S+) tau=(\S+) sig=(\S+)$", re.M)
     pat1 = re.compile(r"^REST1 (\S+) tau=(\S+) sig=(\S+)$", re.M)
@@ -27,11 +37,28 @@ def rest_report(work: Path):
                 continue
             t0, s0 = before[name]
             t1, s1 = float(t1), float(s1)
-            out[name.split(":")[0]] = {
-                "tau_before_MPa": t0 / 1e6, "tau_after_MPa": t1 / 1e6,
-                "sigma_before_MPa": s0 / 1e6, "sigma_after_MPa": s1 / 1e6,
-                "dtau_over_sigma": (t1 - t0) / max(s0, 1.0),
-                "dsigma_over_sigma": (s1 - s0) / max(s0, 1.0)}
+            leg, _, part = name.partition(":")
+            r = {"tau_before_MPa": t0 / 1e6, "tau_after_MPa": t1 / 1e6,
+                 "sigma_before_MPa": s0 / 1e6, "sigma_after_MPa": s1 / 1e6,
+                 "dtau_over_sigma": (t1 - t0) / max(s0, 1.0),
+                 "dsigma_over_sigma": (s1 - s0) / max(s0, 1.0)}
+            rest_raw, leg_raw = work / f"rest_{leg}_{part}.txt", work / f"raw_{leg}_{part}.txt"
+            if rest_raw.is_file() and leg_raw.is_file():
+                R, _ = read_raw(rest_raw)
+                L, _ = read_raw(leg_raw)
+                if len(R) >= 2 and len(L) >= 3:
+                    tb, sb = L[-2, 2], L[-2, 3]       # the leg's last block mean (L[-1]: end row)
+                    ta, sa = R[-1, 2], R[-1, 3]
+                    tm, sm = R[len(R) // 2 - 1, 2], R[len(R) // 2 - 1, 3]
+                    ref = max(sb, 1.0)
+                    r = {f"{k}_instant": v for k, v in r.items()}
+                    r.update({"tau_before_MPa": tb / 1e6, "tau_after_MPa": ta / 1e6,
+                              "sigma_before_MPa": sb / 1e6, "sigma_after_MPa": sa / 1e6,
+                              "dtau_over_sigma": (ta - tb) / ref, "dsigma_over_sigma": (sa - sb) / ref,
+                              "dtau_over_sigma_second_half": (ta - tm) / ref,
+                              "dsigma_over_sigma_second_half": (sa - sm) / ref,
+                              "rest_blocks": int(len(R))})
+            out[leg] = r
     return out
 
 

@@ -24,6 +24,7 @@ from .liggghts import (INSTALL_HINT, LiggghtsError, deck_dir, find_liggghts, lig
 from .plan import branch_finished, build_plan, driver_vars, with_prerequisites, write_branch_driver
 from .report import length_scale, quasi_static_report, summary
 from .sample import generate_sample, parse_state, prepare_figures, write_props
+from .servo import loading_gains, preparation_gains
 
 SAMPLE_RECORD = "sample.json"     # in OUT/work: the settings the prepared sample was made with
 SAMPLE_RESTARTS = ("released.restart", "virgin.restart")
@@ -137,12 +138,10 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
     common = {"props_file": "props.in", "fric_file": "fric.in",
               "dem_dir": str(deck), "dt": dv["dt"], "skin": dv["skin"],
               "thermo_every": cfg.thermo_every}
-    # servo gains from the stiffness of the plate/gouge contact layer
-    n_c_per_area = 1.0 / dv["d_mean"] ** 2
-    kw = n_c_per_area * cfg.K_unload * dv["kn_mean"]          # Pa per m
-    kp = cfg.servo_alpha / (dv["dt"] * kw)
-    ki = kp / cfg.servo_ni
-    gains = {"kp": kp, "ki": ki, "K_wall_est_Pa_per_m": kw}
+    # servo gains of the preparation from the stiffness of the plate/gouge
+    # contact layer; the shear legs' gains follow from the virgin CTD (servo.py)
+    gains = preparation_gains(cfg, dv)
+    kp, ki = gains["kp"], gains["ki"]
     # ---- preparation -------------------------------------------------------
     prep = work / "prepare_driver.in"
     prep.write_text(driver_vars(dict(common, data_file="sample.data", fric0_file="fric0.in",
@@ -206,7 +205,16 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
     lam, lam_info = length_scale(cfg, A)
     print(f"length scale: DEM x {lam:.4g} = paper mm convention "
           f"({lam_info['rule']})", flush=True)
-    rest, pv = build_plan(cfg, dv, H, lam, only="rest")
+    leg_gains = {}
+    # the gouge's density for its impedance: the solid fraction of the released cell
+    phi_s = prepare_figures(work).get("release_relaxed", {}).get("solid_fraction", 0.6)
+
+    def gains_at(sig0):
+        if sig0 not in leg_gains:
+            leg_gains[sig0] = loading_gains(cfg, dv, H, phi_s, A[:, 1], A[:, 3], sig0)
+        return leg_gains[sig0]
+
+    rest, pv = build_plan(cfg, dv, H, lam, only="rest", gains=gains_at)
     all_rest = rest
     if only_branches:
         rest = with_prerequisites(rest, only_branches)
@@ -239,7 +247,8 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
         "length_scale": dict(lam_info, factor=lam),
         "derived": dict(dv, kn_matrix_N_per_m=kn.tolist(),
                         rolling_coefficient_matrix=rmu.tolist(),
-                        servo=gains, velocities_m_per_s=pv),
+                        servo=dict(gains, shear_legs={f"{s / 1e6:g}": g for s, g in sorted(leg_gains.items())}),
+                        velocities_m_per_s=pv),
         "sample": dict(smp, virgin_state=st, gouge_thickness_m=H,
                        plate_area_m2=S,
                        n_gouge=int(st["ngouge"]), n_plate_top=int(st["ntop"]),
