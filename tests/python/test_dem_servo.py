@@ -99,6 +99,9 @@ def test_shear_legs_get_their_own_gains_and_the_sample_does_not_depend_on_them()
     # CND and CTD legs keep the preparation gains (their servo is off)
     assert f"variable kp equal {prep['kp']:.12g}" in plan.branch_driver_text(cfg, by["cnd_sigma05"], common, prep)
     assert "variable rest_file string rest_cnl_sigma01_0.txt" in txt
+    assert "variable rest_load equal 0" in txt           # the plate is held by default
+    cfg.rest_load_held = True
+    assert "variable rest_load equal 1" in plan.branch_driver_text(cfg, by["cnl_sigma01"], common, prep)
     assert set(seen) >= {1e6, 5e6, 10e6, 20e6}
     for f in ("servo_load_kpz", "servo_load_ti", "servo_load_alpha_max"):
         assert f not in config.SAMPLE_FIELDS
@@ -130,6 +133,7 @@ def test_rest_relaxation_is_read_on_block_means(tmp_path):
     assert r["dsigma_over_sigma_second_half"] == pytest.approx(0.0, abs=1e-12)
     assert r["dsigma_over_sigma_instant"] == pytest.approx(-0.9 / 5.5, abs=1e-12)
     assert r["rest_blocks"] == 8
+    assert r["du_dem_mm"] == pytest.approx(0.0, abs=1e-15)       # the plate was held
     # an older run without rest samples: the instantaneous change only
     (tmp_path / "rest_cnl_sigma05_0.txt").unlink()
     r = report.rest_report(tmp_path)["cnl_sigma05"]

@@ -71,6 +71,8 @@ class Config:
     servo_alpha: float = 0.25          # proportional gain / stability bound
     rest_steps: int = 12000            # plate held after a shear leg / before a branch (the drop
                                        # after 5 mm of CNL at 5 MPa is over in ~4000 steps)
+    rest_load_held: bool = False       # the rest after a CNL/CNS leg keeps its normal load (servo on,
+                                       # the plate settles) instead of holding the plate
     servo_ni: float = 150.0            # integral time, in time steps
     # servo of the shear legs (CNL, CNS; not a sample field): gains from the gouge's stiffness
     # at sigma0 on the virgin CTD (infilljoint.dem.servo). 0: the preparation gains above

@@ -184,7 +184,7 @@ def branch_driver_text(cfg, branch: Branch, common: dict, servo_gains) -> str:
             v.update(v_shear=p["v_shear"], gam_stop=p["gam_stop"],
                      servo=p["servo"], sig0=p["sig0"], k_cns=p["k_cns"],
                      kp=p.get("kp", servo_gains["kp"]), ki=p.get("ki", servo_gains["ki"]),
-                     rest_file=rest_name(leg),
+                     rest_file=rest_name(leg), rest_load=int(bool(cfg.rest_load_held)),
                      rest_steps=(cfg.rest_steps if leg.part == last_part[leg.name]
                                  else 0))
             lines.append(driver_vars(v) + "include ${dem_dir}/leg_shear.in\n")

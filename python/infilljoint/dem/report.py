@@ -57,6 +57,8 @@ def rest_report(work: Path):
                               "dtau_over_sigma": (ta - tb) / ref, "dsigma_over_sigma": (sa - sb) / ref,
                               "dtau_over_sigma_second_half": (ta - tm) / ref,
                               "dsigma_over_sigma_second_half": (sa - sm) / ref,
+                              # settlement (DEM length) from the plate's height at the stop (exact)
+                              "du_dem_mm": float(R[-1, 1] - L[-1, 1]) * 1e3,
                               "rest_blocks": int(len(R))})
             out[leg] = r
     return out
