@@ -10,12 +10,15 @@
 
 #include "check.hpp"
 #include "infilljoint/infilljoint.hpp"
+#include "tangent_fd.hpp"
 
 using namespace infilljoint;
 
 namespace {
 
-double max_abs(const Matrix2 &M) { return M.cwiseAbs().maxCoeff(); }
+using tangent_fd::central_fd;
+using tangent_fd::FdResult;
+using tangent_fd::max_abs;
 
 // eqs. 22-24: dP/dx against central differences, each zone, several x
 void test_moduli_slopes() {
@@ -73,46 +76,6 @@ void test_rate_jacobians() {
       }
   std::printf("rate Jacobians: max rel error vs FD = %.3g\n", worst);
   CHECK(worst < 1e-6);
-}
-
-struct FdResult {
-  Matrix2 D;
-  bool clean;
-};
-
-// Central differences of step() at tol, with the stencil checked for cleanliness:
-// the same number of events and the same end flags at every point, and two
-// stencil widths agreeing to 1e-6 of the largest entry.
-FdResult central_fd(const Model &m, const State &s0, double dg, double du, double tol) {
-  const double n = std::hypot(dg, du);
-  auto run = [&](double a, double b, long &events, std::uint32_t &flags, bool &ok) {
-    State s = s0;
-    StepStats st;
-    ok = step(m, s, a, b, tol, &st) == Status::ok;
-    events = st.events;
-    flags = s.flags;
-    return Vector2(s.tau, s.sigma);
-  };
-  long ev0;
-  std::uint32_t fl0;
-  bool ok;
-  run(dg, du, ev0, fl0, ok);
-  bool clean = ok;
-  Matrix2 D[2];
-  for (int k = 0; k < 2; ++k) {
-    const double h = (k == 0 ? 1e-4 : 2e-4) * n;
-    for (int j = 0; j < 2; ++j) {
-      long e1, e2;
-      std::uint32_t f1, f2;
-      bool o1, o2;
-      const Vector2 p = run(dg + (j == 0 ? h : 0), du + (j == 1 ? h : 0), e1, f1, o1);
-      const Vector2 q = run(dg - (j == 0 ? h : 0), du - (j == 1 ? h : 0), e2, f2, o2);
-      clean = clean && o1 && o2 && e1 == ev0 && e2 == ev0 && f1 == fl0 && f2 == fl0;
-      D[k].col(j) = (p - q) / (2 * h);
-    }
-  }
-  clean = clean && max_abs(D[0] - D[1]) <= 1e-6 * max_abs(D[0]) + 1e-12;
-  return {D[0], clean};
 }
 
 void test_random_fd(int cases, double mag_lo, double mag_hi) {
