@@ -227,6 +227,47 @@ def test_resume_keeps_finished_branches_with_the_same_driver(fake, tmp_path, cap
     assert "reusing the finished branch" in capsys.readouterr().out
 
 
+def test_resume_follows_the_deck_contents_not_its_path(fake, tmp_path, monkeypatch):
+    """A run resumed from another checkout (the same deck files elsewhere)
+    reuses its branches; a changed deck file re-runs every branch."""
+    import shutil
+
+    from infilljoint.dem.liggghts import deck_dir
+
+    decks = [tmp_path / "checkout_a" / "dem", tmp_path / "checkout_b" / "dem"]
+    for d in decks:
+        shutil.copytree(deck_dir(), d)
+    out = tmp_path / "out"
+    monkeypatch.setenv("INFILLJOINT_DEM_DECK", str(decks[0]))
+    assert _run(["--keep-work"], out) == 0
+    n_branches = len(_branches_run(fake))
+    fake.unlink()
+    monkeypatch.setenv("INFILLJOINT_DEM_DECK", str(decks[1]))
+    assert _run(["--resume", "--keep-work"], out) == 0
+    assert _branches_run(fake) == []
+    fake.unlink()
+    with open(decks[1] / "leg_shear.in", "a") as f:
+        f.write("# an edit\n")
+    assert _run(["--resume", "--keep-work"], out) == 0
+    assert len(_branches_run(fake)) == n_branches
+
+
+def test_gouge_impedance_gains_refuse_a_missing_solid_fraction(fake, tmp_path, capsys):
+    """servo_load_kpz needs the released cell's solid fraction: without it the
+    run stops before the legs, naming the file, instead of guessing one."""
+    out = tmp_path / "out"
+    assert _run(["--keep-work"], out) == 0
+    scr = out / "work" / "prepare_driver.screen"
+    scr.write_text("".join(line for line in scr.read_text().splitlines(keepends=True)
+                           if "release_relaxed" not in line))
+    fake.unlink()
+    capsys.readouterr()
+    assert _run(["--resume", "--keep-work", "--set", "servo_load_kpz=1"], out) == 2
+    err = capsys.readouterr().err
+    assert "prepare_driver.screen" in err and "solid fraction" in err
+    assert not fake.exists() or "br_" not in fake.read_text()   # no leg started
+
+
 def test_low_stress_inertial_number_sets_the_low_stress_and_ctd_speeds():
     from infilljoint.dem.config import derived
     from infilljoint.dem.plan import build_plan

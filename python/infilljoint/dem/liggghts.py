@@ -10,6 +10,7 @@ the user's current folder."""
 from __future__ import annotations
 
 import atexit
+import hashlib
 import contextlib
 import os
 import re
@@ -65,6 +66,16 @@ def deck_dir():
             return cand.parent
     raise FileNotFoundError(
         "cannot find the deck folder dem/ (set INFILLJOINT_DEM_DECK)")
+
+
+def deck_digest(deck: Path) -> str:
+    """A digest of the deck's .in files (names and contents): the drivers carry
+    it, so `--resume` reuses a branch only if the deck it ran is the same,
+    wherever the checkout lies."""
+    h = hashlib.sha256()
+    for f in sorted(Path(deck).glob("*.in")):
+        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
 
 
 class LiggghtsError(RuntimeError):

@@ -220,12 +220,19 @@ def branch_finished(cfg, branch: Branch, work: Path, common: dict, servo_gains) 
     drv, scr = work / f"br_{branch.name}.in", work / f"br_{branch.name}.screen"
     if not (drv.is_file() and scr.is_file()):
         return False
-    if drv.read_text() != branch_driver_text(cfg, branch, common, servo_gains):
+    if _without_deck_path(drv.read_text()) != _without_deck_path(
+            branch_driver_text(cfg, branch, common, servo_gains)):
         return False
     screen = scr.read_text(errors="replace")
     return all(f"LEGEND {leg.name}:{leg.part}" in screen and (work / raw_name(leg)).is_file()
                and (not leg.restart_out or (work / leg.restart_out).is_file())
                for leg in branch.legs)
+
+
+def _without_deck_path(text: str) -> str:
+    """A driver without the deck's location (its contents are in deck_digest)."""
+    return "".join(line for line in text.splitlines(keepends=True)
+                   if not line.startswith("variable dem_dir "))
 
 
 def with_prerequisites(branches, names):

@@ -19,7 +19,7 @@ from pathlib import Path
 from ..outputs import Refusal, check_folder, require_input
 from .collect import collect, read_leg
 from .config import SAMPLE_FIELDS, Config, derived, stiffness_matrices
-from .liggghts import (INSTALL_HINT, LiggghtsError, deck_dir, find_liggghts, liggghts_version,
+from .liggghts import (INSTALL_HINT, LiggghtsError, deck_dir, deck_digest, find_liggghts, liggghts_version,
                        owned_processes, run_jobs, run_liggghts, wait)
 from .plan import branch_finished, build_plan, driver_vars, with_prerequisites, write_branch_driver
 from .report import length_scale, quasi_static_report, summary
@@ -136,7 +136,7 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
     if t_files is not None:
         os.utime(work / "props.in", (t_files, t_files))
     common = {"props_file": "props.in", "fric_file": "fric.in",
-              "dem_dir": str(deck), "dt": dv["dt"], "skin": dv["skin"],
+              "dem_dir": str(deck), "deck_digest": deck_digest(deck), "dt": dv["dt"], "skin": dv["skin"],
               "thermo_every": cfg.thermo_every}
     # servo gains of the preparation from the stiffness of the plate/gouge
     # contact layer; the shear legs' gains follow from the virgin CTD (servo.py)
@@ -184,6 +184,13 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
         if label == "prepare":  # a new sample: record what it is made with (checked by --resume)
             (work / SAMPLE_RECORD).write_text(json.dumps(cfg.sample_settings(), indent=1))
         t_prep += wait(run_liggghts(exe, drv, work, np_procs, label, quiet=quiet))
+    # the gouge's density for its impedance: the solid fraction of the released
+    # cell (checked here, before the long legs, when the loading gains need it)
+    phi_s = prepare_figures(work).get("release_relaxed", {}).get("solid_fraction")
+    if phi_s is None and cfg.servo_load_kpz > 0:
+        raise Refusal(f"servo_load_kpz = {cfg.servo_load_kpz:g}: {work / 'prepare_driver.screen'} has no "
+                      "solid fraction of the released cell (PROGRESS release_relaxed), which the gouge's "
+                      "impedance needs: re-prepare the sample (without --resume) or set servo_load_kpz=0")
     st = parse_state(work / "plates_driver.screen")
     # gouge thickness: distance of the plate centroids minus one plate
     # thickness (each centroid lies about t_plate/2 behind its inner face)
@@ -206,8 +213,6 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
     print(f"length scale: DEM x {lam:.4g} = paper mm convention "
           f"({lam_info['rule']})", flush=True)
     leg_gains = {}
-    # the gouge's density for its impedance: the solid fraction of the released cell
-    phi_s = prepare_figures(work).get("release_relaxed", {}).get("solid_fraction", 0.6)
 
     def gains_at(sig0):
         if sig0 not in leg_gains:

@@ -64,13 +64,15 @@ def ctd_tangent(u, sigma, sigma0) -> float:
                   "to estimate the gouge stiffness from")
 
 
-def loading_gains(cfg, dv, H: float, solid_fraction: float, ctd_u, ctd_sigma, sigma0: float) -> dict:
+def loading_gains(cfg, dv, H: float, solid_fraction: float | None, ctd_u, ctd_sigma, sigma0: float) -> dict:
     """Servo gains of a shear leg from sigma0 (Pa), from the gouge's stiffness
     at sigma0 on the virgin CTD (`ctd_u`, `ctd_sigma` in DEM metres and Pa);
     the preparation gains if `servo_load_kpz` is 0."""
     cfg.check()
     if cfg.servo_load_kpz == 0:
         return dict(preparation_gains(cfg, dv), rule="preparation gains (servo_load_kpz = 0)")
+    if solid_fraction is None or not 0 < solid_fraction < 1:
+        raise Refusal(f"servo: the gouge's solid fraction must lie in (0, 1), got {solid_fraction!r}")
     rho_b = cfg.density * solid_fraction
     M = H * ctd_tangent(ctd_u, ctd_sigma, sigma0)
     Z = math.sqrt(rho_b * M)
