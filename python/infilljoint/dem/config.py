@@ -29,7 +29,7 @@ class Config:
     beta_r: float = 0.12               # k_r = beta_r ((R_i+R_j)/2)^2 k_s (paper value)
     eta_r: float = 1.0                 # paper value
     eta_r_used: float = 1.0            # rolling cap used: eta_r |F_n| (R_i+R_j)/2
-    # damping substitute
+    # damping substitute (normal contact dashpots; a sample field)
     restitution: float = 0.2
     # sample preparation
     phi_init: float = 0.25             # random gas the sample starts from
@@ -80,6 +80,12 @@ class Config:
     servo_load_kpz: float = 0.0        # proportional gain x the gouge's impedance sqrt(rho_b M)
     servo_load_ti: float = 8.0         # integral time, in wave crossing times H/c of the gouge
     servo_load_alpha_max: float = 0.8  # cap: k_p dt K_w (1.24 diverged at 5 MPa, docs/dem.md)
+    # non-viscous (Cundall) damping of the gouge in every branch (paper eq. 19; dem/damping.in; not
+    # a sample field): -D |F| sign(v) per force component of each gouge particle, torques undamped.
+    # 0: none, the drivers are those of the deck without it
+    damping_nonviscous: float = 0.0    # D (the paper: 0.2)
+    damping_frame: str = "affine"      # v relative to the plates' affine shear/closure profile, or
+                                       # "absolute" (YADE's, which also resists the imposed flow)
     nout: int = 250                    # output (averaging window) in steps
     chunk: int = 500
     thermo_every: int = 20000
@@ -148,6 +154,10 @@ class Config:
             raise Refusal(f"servo_load_kpz, servo_load_ti, servo_load_alpha_max (--set): must be >= 0, > 0, > 0 "
                           f"(kpz 0: the preparation gains), got {self.servo_load_kpz!r}, "
                           f"{self.servo_load_ti!r}, {self.servo_load_alpha_max!r}")
+        if not (isinstance(self.damping_nonviscous, (int, float)) and 0 <= self.damping_nonviscous < 1) \
+                or self.damping_frame not in DAMPING_FRAMES:
+            raise Refusal(f"damping_nonviscous, damping_frame (--set): D must lie in [0, 1) and the frame be one of "
+                          f"{', '.join(DAMPING_FRAMES)}; got {self.damping_nonviscous!r}, {self.damping_frame!r}")
         if not all(r > 0 for r in self.radii) or not self.sigma0_list:
             raise Refusal("radii, sigma0_list (--set): radii must be > 0 and sigma0_list not empty")
 
@@ -156,6 +166,10 @@ class Config:
         d = asdict(self)
         return {k: d[k] for k in SAMPLE_FIELDS}
 
+
+#: velocities the non-viscous damping acts on (Config.damping_frame): relative to the
+#: plates' affine profile, or absolute
+DAMPING_FRAMES = ("affine", "absolute")
 
 #: Config fields the sample preparation depends on: --resume reuses a
 #: prepared sample only if they are all unchanged

@@ -68,13 +68,22 @@ def deck_dir():
         "cannot find the deck folder dem/ (set INFILLJOINT_DEM_DECK)")
 
 
-def deck_digest(deck: Path) -> str:
-    """A digest of the deck's .in files (names and contents): the drivers carry
-    it, so `--resume` reuses a branch only if the deck it ran is the same,
-    wherever the checkout lies."""
+#: deck files that only the drivers of an opt-in setting include: not in the
+#: deck's digest (adding or editing one leaves the other drivers, and so the
+#: branches `--resume` reuses, unchanged); a driver including one carries its
+#: digest (`deck_digest(deck, (name,))`) in a variable of its own
+OPTIONAL_DECK_FILES = ("damping.in",)
+
+
+def deck_digest(deck: Path, files=None) -> str:
+    """A digest of the deck's .in files (names and contents), but the optional
+    ones, or of the named `files`: the drivers carry it, so `--resume` reuses
+    a branch only if the deck it ran is the same, wherever the checkout lies."""
+    names = files if files is not None else sorted(
+        f.name for f in Path(deck).glob("*.in") if f.name not in OPTIONAL_DECK_FILES)
     h = hashlib.sha256()
-    for f in sorted(Path(deck).glob("*.in")):
-        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    for name in names:
+        h.update(name.encode() + b"\0" + (Path(deck) / name).read_bytes() + b"\0")
     return h.hexdigest()[:16]
 
 

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .config import Config
+from .config import Config, derived
 from ..outputs import Refusal
 
 
@@ -164,7 +164,7 @@ def build_plan(cfg: Config, dv: dict, H: float, lam: float = 1.0, only=None, gai
 def branch_driver_text(cfg, branch: Branch, common: dict, servo_gains) -> str:
     """The LIGGGHTS driver of one branch (its variables, then the deck files)."""
     lines = [driver_vars(dict(common, restart_in=branch.restart_in)),
-             "include ${dem_dir}/branch.in\n"]
+             "include ${dem_dir}/branch.in\n", damping_text(cfg)]
     if "_g" in branch.restart_in:
         # the state was saved in the middle of a shear: rest first (plate held)
         lines.append("velocity ctrl set 0 0 0 units box\n"
@@ -191,6 +191,17 @@ def branch_driver_text(cfg, branch: Branch, common: dict, servo_gains) -> str:
         if leg.restart_out:
             lines.append(f"write_restart {leg.restart_out}\n")
     return "".join(lines)
+
+
+def damping_text(cfg) -> str:
+    """The driver lines of the non-viscous damping (dem/damping.in), '' without
+    it (`damping_nonviscous` = 0: the driver is the one of the deck before it)."""
+    if cfg.damping_nonviscous == 0:
+        return ""
+    return (driver_vars({"damp_D": cfg.damping_nonviscous,
+                         "damp_affine": int(cfg.damping_frame == "affine"),
+                         "t_plate": derived(cfg)["t_plate"]})
+            + "include ${dem_dir}/damping.in\n")
 
 
 def raw_name(leg: Leg) -> str:
