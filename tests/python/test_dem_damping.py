@@ -105,3 +105,23 @@ def test_resume_with_damping_reruns_the_branches_not_the_sample(fake, tmp_path):
         assert len(_branches_run(fake)) == n
     finally:
         mp.undo()
+
+
+@pytest.mark.usefixtures("fake")
+def test_partial_rerun_refuses_damping_on_a_run_that_did_not_record_it(tmp_path, capsys):
+    """A run made before the damping existed has no damping fields in its
+    metadata: it ran undamped, so `--resume --only` with D > 0 (which would mix
+    damped and undamped legs) is refused; with D = 0 it goes on."""
+    import json
+
+    out = tmp_path / "out"
+    assert _run([], out) == 0
+    meta = json.loads((out / "metadata.json").read_text())
+    for k in ("damping_nonviscous", "damping_frame"):
+        del meta["config"][k]
+    (out / "metadata.json").write_text(json.dumps(meta))
+    capsys.readouterr()
+    assert _run(["--resume", "--only", "cnl_sigma01", "--set", "damping_nonviscous=0.2"], out) == 2
+    err = capsys.readouterr().err
+    assert "damping_nonviscous" in err and "not recorded" in err
+    assert _run(["--resume", "--only", "cnl_sigma01"], out) == 0

@@ -93,11 +93,15 @@ def preflight(cfg: Config, out: Path, np_procs: int, jobs: int, resume: bool, on
             return
         where, old = stored
         new = asdict(cfg)
+        # a field the record lacks was added after that run, which ran with its default
+        # (a damped --only branch must not join legs run before the damping existed)
+        default = asdict(Config())
         keys = list(new) if only else SAMPLE_FIELDS  # a partial re-run mixes with the legs already there
         for k in keys:
-            if k in old and old[k] != new[k]:
-                raise Refusal(f"{where}: {k}: the stored run used {old[k]!r}, this one asks for {new[k]!r}; "
-                              f"--resume {'--only ' if only else ''}needs the same settings")
+            was = old.get(k, default[k])
+            if was != new[k]:
+                raise Refusal(f"{where}: {k}: the stored run used {was!r}{'' if k in old else ' (the default: not recorded)'}, "
+                              f"this one asks for {new[k]!r}; --resume {'--only ' if only else ''}needs the same settings")
         return
     if force:
         return
