@@ -95,7 +95,7 @@ def preflight(cfg: Config, out: Path, np_procs: int, jobs: int, resume: bool, on
         new = asdict(cfg)
         # a field the record lacks was added after that run, which ran with its default
         # (a damped --only branch must not join legs run before the damping existed)
-        default = asdict(Config())
+        default = asdict(Config.smoke_config() if cfg.smoke else Config())
         keys = list(new) if only else SAMPLE_FIELDS  # a partial re-run mixes with the legs already there
         for k in keys:
             was = old.get(k, default[k])
