@@ -81,8 +81,9 @@ def table(rows):
     return {r["name"]: r for r in rows if "ns" in r}
 
 
-def measure(build_dir, n, rounds, inc, tol, quick):
-    """Runs every host benchmark; returns the rows by phase."""
+def measure(build_dir, n, rounds, inc, tol, quick, n_l2):
+    """Runs every host benchmark; returns the rows by phase ("l2": the
+    portable build on n_l2 contacts, the single calls' sub-contacts in L2)."""
     out = {"load": [os.getloadavg()[0]]}
     # the two builds alternate (two processes each) so that a change of the
     # machine's load falls on both; their rounds are pooled
@@ -98,6 +99,7 @@ def measure(build_dir, n, rounds, inc, tol, quick):
     out["sweep"] = {}
     for mag in SWEEP:
         out["sweep"][mag] = run(build_dir, "portable", ["batch", n // 4, 3, mag, tol])
+    out["l2"] = run(build_dir, "portable", ["main", n_l2, rounds, inc, tol])
     out["wp3d"] = run(build_dir, "portable", ["wp3d"] + (["quick"] if quick else []))
     out["load"].append(os.getloadavg()[0])
     return out

@@ -180,10 +180,11 @@ def main():
     os.environ["IJ_BENCH_CPU_TIME"] = "1" if cpu_clock else "0"
     rounds = args.rounds or (5 if args.quick else 15)
     host = hosts.measure(build_dir, args.n if not args.quick else args.n // 4, max(3, rounds * 3 // 5),
-                         args.increment, args.tol, args.quick)
+                         args.increment, args.tol, args.quick, HOST_L2_CONTACTS)
     host_paths, host_targets = hosts.figures(host)
     bexe = str(build_dir / "bench" / "bench_batch")
     batch, _ = run_json([bexe, str(args.n), str(rounds), str(args.increment), str(args.tol)])
+    batch_l2, _ = run_json([bexe, str(L2_CONTACTS), str(rounds), str(args.increment), str(args.tol), "0"])
     # sweep of the increment size: fallback fraction and time of the default kernel
     sweep = []
     for mag in hosts.SWEEP:
@@ -243,6 +244,8 @@ def main():
         summary.append((f"  error / tol, worst of {sc}", "<= 10",
                         f"{w['error'] / w['value']:.2f} ({w['path']}, tol {w['value']:g})"))
     host_targets += hosts.header_targets(by)
+    why_missed = bounds({"batch": by, "batch_l2": {r["name"]: r for r in batch_l2},
+                         "host": hosts.table(host["portable"]), "host_l2": hosts.table(host["l2"])})
     print("\n== figures ==")
     for name, target, value in summary:
         print(f"{name:55s} target {target:>8s}  measured {value}")
@@ -253,7 +256,7 @@ def main():
     plot(wp, out / "img")
     plot_wp3d(host["wp3d"], out / "img")
     write_md(out / "performance.md", mach, summary, batch, sweep, npb, cnl, wp, refs, args,
-             host, host_paths, host_targets)
+             host, host_paths, host_targets, why_missed)
     print(f"\nwrote {out / 'performance.md'} and {out / 'img'}/work_precision*.png")
 
 
@@ -303,44 +306,60 @@ def plot_wp3d(rows, img_dir):
 
 
 # What bounds an issue-12 target where this run does not meet it (by the
-# target's name; the numbers are in the table).
-BOUNDS = {
-    "ij_step /": "one contact per call: one Heun step of about 780 instructions with no other contact beside it "
-                 "(the batch steps 4 to 8 per vector). Measured on the header path (CPU time, A/B in one "
-                 "process): taking the log -> exp chain of sigma^n out entirely saved only 6-8 %, so the call is "
-                 "bound by its instruction count and register spills more than by one dependency chain; keeping "
-                 "GCC from spilling the step's values (the substep retry and the scalar fallback out of line) "
-                 "saved 10-20 %; compiling the call for AVX2 (blends, 3-operand forms) nothing. Zero increments "
-                 "(5 % of the contacts here) took a third of the time in the integrator until they were "
-                 "short-cut (detail::zero_increment).",
-    "ij_step3d /": "as ij_step; the 3D step has about 1000 instructions (the end point's frame adds two square "
-                   "roots and a division).",
-    "jmodel run()": "the shim's own work and memory: beside ij_step3d's ~1000 instructions run() spends ~270 "
-                    "(the frame of tau and ds: three norms and three divisions, kept as they are for the same "
-                    "bits; forces, flags; ij_state3d_project only for a host state not certainly inside), and out "
-                    "of L2 each call misses on the host's State (in the bench host one deque node of 512 bytes per "
-                    "sub-contact) and on the clone's object, where ij_step3d reads a 72-byte ij_state3d from a "
-                    "contiguous array. Instructions per call (callgrind, bench_host main 20000 1): run() 1275, "
-                    "1451 before it skipped ij_state3d_project for states certainly inside; ij_step3d 1005. With "
-                    "the sub-contacts in L2 (bench_host main 20000) run() costs 1.6x ij_step3d (2.0 before that "
-                    "test; 1.3 before ij_step3d stopped running the integrator for zero increments, which run() "
-                    "skips itself), out of L2 (main 200000) 2.2x (2.65).",
-    "ij_step_batch at increments 0.001": "about half the contacts need 2 to 16 explicit substeps at 1e-3 mm "
-                                         "(their Euler estimate grows like the square of the increment), and "
-                                         "each substep costs a full explicit step.",
-    "ij_step3d_batch at increments 0.001": "as in 2D; the 3D substeps also keep the turn of tau per substep "
-                                           "within a quarter radian, and the contacts that still fall back "
-                                           "(crossings inside the increment) cost about 20 us each in step3d.",
-    "structure of arrays": "the kernel's arithmetic: with every array in L2 (10^4 contacts) it takes about 14.5 "
-                           "ns/contact, 2.7x the out-of-cache floor with no memory wait at all; not changed here.",
-    "arrays of ij_state": "memory: with the states in L2 (10^4 contacts) the ratio is 1.25; out of cache the gather "
-                          "of each chunk waits for the states' lines (the ij_state floor, 10-11 ns/contact), which "
-                          "the structure-of-arrays kernel overlaps with its arithmetic. Prefetching the next "
-                          "chunk between pieces of the kernel gained 4 % (1.57 -> 1.51), not kept.",
-}
+# target's name). Every figure in these texts is measured in this run: f has
+# the tables of bench_batch (out of cache: "batch"; every array in L2:
+# "batch_l2") and of bench_host's portable build (out of L2: "host"; the
+# sub-contacts in L2: "host_l2").
+L2_CONTACTS = 10_000  # bench_batch with every array in L2
+HOST_L2_CONTACTS = 20_000  # bench_host main: the single calls on a tenth of them
 
 
-def host_md(host, paths, targets):
+def bounds(f):
+    b, bl2, H, Hl2 = f["batch"], f["batch_l2"], f["host"], f["host_l2"]
+    soa_l2 = bl2["explicit, error-controlled (default options)"]
+    floor = b["floor: copy-and-add over the same arrays"]
+    aos_name = next(k for k in ("portable dispatch: AoS step_batch", "AoS step_batch (ij_step_batch path)") if k in bl2)
+    aos_l2 = bl2[aos_name]
+    aos_floor = hosts.med(H[hosts.FLOOR["aos"]]["ns"])
+    jm, s3 = "jmodel run(), one sub-contact per call", "ij_step3d, one contact per call"
+    return {
+        "ij_step /": "one contact per call: one Heun step with no other contact beside it (the batch steps 4 to "
+                     "8 per vector); bound by its instruction count and register spills more than by one "
+                     "dependency chain (taking the log -> exp chain of sigma^n out entirely saved only 6-8 % in an "
+                     "A/B test). Zero increments (5 % of the contacts here) are short-cut "
+                     "(detail::zero_increment).",
+        "ij_step3d /": "as ij_step; the 3D step's end point adds a frame (two square roots and a division).",
+        "jmodel run()": "the shim's own work and memory: beside ij_step3d run() builds the frame of tau and ds "
+                        "(norms and divisions), the forces and the flags (ij_state3d_project only for a host "
+                        "state not certainly inside), and out of L2 each call misses on the host's State (in the "
+                        "bench host one deque node of 512 bytes per sub-contact) and on the clone's object, where "
+                        "ij_step3d reads a 72-byte ij_state3d from a contiguous array. With the sub-contacts in L2 "
+                        f"(bench_host main {HOST_L2_CONTACTS}, this run) run() costs "
+                        f"{hosts.ratio(Hl2[jm], Hl2[s3]):.2f}x ij_step3d, out of L2 (the table) "
+                        f"{hosts.ratio(H[jm], H[s3]):.2f}x.",
+        "ij_step_batch /": "the kernel's arithmetic: with the states in L2 (bench_batch, "
+                           f"{L2_CONTACTS} contacts, {aos_name}) it takes {aos_l2['median_ns']:.1f} ns/contact, "
+                           f"{aos_l2['median_ns'] / aos_floor:.1f}x this floor with no memory wait at all.",
+        "ij_step_batch at increments 0.001": "about half the contacts need 2 to 16 explicit substeps at 1e-3 mm "
+                                             "(their Euler estimate grows like the square of the increment), and "
+                                             "each substep costs a full explicit step.",
+        "ij_step3d_batch at increments 0.001": "as in 2D; the 3D substeps also keep the turn of tau per substep "
+                                               "within a quarter radian, and the contacts that still fall back "
+                                               "(crossings inside the increment) take the scalar step3d.",
+        "structure of arrays": "the kernel's arithmetic: with every array in L2 (bench_batch, "
+                               f"{L2_CONTACTS} contacts) it takes {soa_l2['median_ns']:.1f} ns/contact, "
+                               f"{soa_l2['median_ns'] / floor['median_ns']:.1f}x the out-of-cache floor "
+                               f"({floor['median_ns']:.2f} ns) with no memory wait at all.",
+        "arrays of ij_state": "memory: with the states in L2 (bench_batch, "
+                              f"{L2_CONTACTS} contacts) the ratio is "
+                              f"{bl2['AoS step_batch (ij_step_batch path)']['median_ns'] / soa_l2['median_ns']:.2f}; "
+                              "out of cache the gather of each chunk waits for the states' lines (the ij_state "
+                              f"floor, {b['floor: copy-and-add over ij_state arrays']['median_ns']:.2f} ns/contact), "
+                              "which the structure-of-arrays kernel overlaps with its arithmetic.",
+    }
+
+
+def host_md(host, paths, targets, why_missed):
     """The sections of performance.md measured through the installed C ABI."""
     L = []
     P = hosts.table(host["portable"])
@@ -354,7 +373,7 @@ def host_md(host, paths, targets):
     for t in targets:
         L.append(f"| {t['target']} | <= {t['limit']:g} | {t['value']:.3g} | {t['met']} | {t['detail']} |")
     missed = [(t["target"], why) for t in targets if t["met"] == "not met"
-              for key, why in BOUNDS.items() if t["target"].startswith(key)]
+              for key, why in why_missed.items() if t["target"].startswith(key)]
     if missed:
         L.append("\nWhat bounds the targets not met:\n")
         L += [f"- {what}: {why}" for what, why in missed]
@@ -417,7 +436,8 @@ def host_md(host, paths, targets):
     return L
 
 
-def write_md(path, mach, summary, batch, sweep, npb, cnl, wp, refs, args, host, host_paths, host_targets):
+def write_md(path, mach, summary, batch, sweep, npb, cnl, wp, refs, args, host, host_paths, host_targets,
+             why_missed):
     L = []
     L.append("# Performance\n")
     L.append("Generated by `python bench/run.py` (the one command: builds `bench/`, runs everything, "
@@ -430,7 +450,7 @@ def write_md(path, mach, summary, batch, sweep, npb, cnl, wp, refs, args, host, 
     L.append("\nThe machine is shared (other builds, a DEM run): all figures are medians over repeated runs, "
              "timed round-robin so the load falls on every kernel alike; compare ratios rather than absolute "
              "times.\n")
-    L += host_md(host, host_paths, host_targets)
+    L += host_md(host, host_paths, host_targets, why_missed)
     L.append("## Targets of the header kernels (bench_batch, -march=native)\n")
     L.append("| figure | target | measured |\n|---|---|---|")
     for name, target, value in summary:
