@@ -59,6 +59,17 @@ static bool isa_supported() { return true; }  // the build's own baseline
 #error "IJ_KERNEL_ISA must be one of sse2, avx2, avx512, native, portable"
 #endif
 
+// The vector width the kernels are built for (explicit.hpp: how many
+// contacts per vector iteration): the target pragma does not define
+// __AVX512F__ and the like, so each build says it.
+#if IJ_ISA_ID == IJ_ISA_avx512
+#define INFILLJOINT_KERNEL_VECTOR_BITS 512
+#elif IJ_ISA_ID == IJ_ISA_avx2
+#define INFILLJOINT_KERNEL_VECTOR_BITS 256
+#elif IJ_ISA_ID == IJ_ISA_sse2
+#define INFILLJOINT_KERNEL_VECTOR_BITS 128
+#endif
+
 #if defined(IJ_TARGET)  // (_Pragma: #pragma does not expand the macro)
 #define IJ_PRAGMA(x) _Pragma(#x)
 #define IJ_PRAGMA_TARGET(x) IJ_PRAGMA(GCC target(x))

@@ -38,6 +38,7 @@
 #include <cfloat>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <type_traits>
 
 #include "batch.hpp"
@@ -51,6 +52,31 @@ namespace detail {
 
 constexpr std::size_t explicit_chunk_size = 256;
 
+// How many contacts GCC takes per vector iteration of explicit_chunk: the
+// vector width of its narrowest store, the per-contact code (one vector of
+// codes per iteration). Each double of a contact then takes
+// (contacts per iteration) / (doubles per vector) registers, and the step
+// has tens of live values: too many contacts per iteration and they spill.
+// Measured (explicit_chunk alone, 4096 contacts in L2, CPU time, GCC 12):
+//   AVX2 (16 ymm, Zen 3): 8-bit codes (32 contacts per iteration) 42 ns,
+//     16-bit 27, 32-bit 20.3, 64-bit 29.5 ns per contact (2D; 3D 51 ->
+//     29 ns from 8 to 32 bits): 32 bits, two ymm per double;
+//   AVX-512 (32 zmm): 8-bit codes, 64 per iteration, were the fastest (an
+//     earlier measurement on an AVX-512 machine), kept.
+// The substep passes run a few gathered contacts padded to 8: their codes
+// give 8 per iteration (64-bit with AVX-512, 32-bit with AVX2).
+// INFILLJOINT_KERNEL_VECTOR_BITS: set by each build of cpp/src/batch_kernels.cpp
+// (whose target pragma does not define __AVX512F__); else from the flags.
+#if defined(INFILLJOINT_KERNEL_VECTOR_BITS)
+constexpr int kernel_vector_bits = INFILLJOINT_KERNEL_VECTOR_BITS;
+#elif defined(__AVX512F__)
+constexpr int kernel_vector_bits = 512;
+#else
+constexpr int kernel_vector_bits = 256;
+#endif
+using ChunkCode = std::conditional_t<(kernel_vector_bits >= 512), unsigned char, std::uint32_t>;
+using PassCode = std::conditional_t<(kernel_vector_bits >= 512), ContactCode, std::uint32_t>;
+
 // The explicit step of n <= chunk contacts in place; need[i] receives
 // contact_done, contact_zero, or (state unchanged) contact_refused or the
 // predicted substeps contact_split*.
@@ -59,10 +85,9 @@ constexpr std::size_t explicit_chunk_size = 256;
 // (Kept out of line: inlined into its caller, GCC no longer if-converts the
 // loop for AVX2 and SSE; one call per 256 contacts costs nothing.)
 //
-// CodeT: unsigned char for the one-step pass over a whole chunk (GCC then
-// takes 64 contacts per vector iteration, which is fastest there), the
-// 64-bit ContactCode for the substep passes over a few gathered contacts
-// (8 per iteration: fewer would be left to the scalar remainder loop).
+// CodeT: ChunkCode for the one-step pass over a whole chunk, PassCode for
+// the substep passes over a few gathered contacts (8 per iteration: fewer
+// would be left to the scalar remainder loop); see ChunkCode above.
 template <class Opts, bool D3, class CodeT>
 INFILLJOINT_NOINLINE void explicit_chunk(const ExplicitConstants &c, double tol, std::size_t n,
                                          double *__restrict tau1, double *__restrict tau2, double *__restrict sigma,
@@ -117,7 +142,7 @@ void substep_pass(const ExplicitConstants &c, double tol, std::size_t len, const
     if (need[j] == code) idx[k++] = static_cast<unsigned short>(j);
   if (k == 0) return;
   double a[C], b[C], s[C], uu[C], g1[C], g2[C], op[C], d1[C], d2[C], dn[C];
-  ContactCode nd[C], bad[C];
+  PassCode nd[C], bad[C];
   for (std::size_t q = 0; q < k; ++q) {
     const std::size_t j = idx[q];
     a[q] = v.tau1[j]; s[q] = v.sigma[j]; uu[q] = v.u[j]; g1[q] = v.gamma1[j];
@@ -137,7 +162,7 @@ void substep_pass(const ExplicitConstants &c, double tol, std::size_t len, const
     if constexpr (D3) { b[q] = b[k - 1]; g2[q] = g2[k - 1]; d2[q] = d2[k - 1]; }
   }
   for (int step = 0; step < M; ++step) {
-    explicit_chunk<O, D3, ContactCode>(c, tol, kp, a, b, s, uu, g1, g2, op, d1, d2, dn, nullptr, nullptr, nullptr, nullptr, nd);
+    explicit_chunk<O, D3, PassCode>(c, tol, kp, a, b, s, uu, g1, g2, op, d1, d2, dn, nullptr, nullptr, nullptr, nullptr, nd);
     for (std::size_t q = 0; q < k; ++q) bad[q] |= nd[q];
   }
   for (std::size_t q = 0; q < k; ++q) {
@@ -306,8 +331,10 @@ ChunkCounts explicit_chunk_path(const ExplicitConstants &c, double tol, std::siz
       need[j] = zero ? contact_zero : contact_refused;
     }
   } else {
-    explicit_chunk<Opts, D3, unsigned char>(c, tol, len, v.tau1, v.tau2, v.sigma, v.u, v.gamma1, v.gamma2, v.opening,
-                                            v.dgamma1, v.dgamma2, v.du, t[0], t[1], t[2], t[3], need);
+    ChunkCode code[explicit_chunk_size];
+    explicit_chunk<Opts, D3, ChunkCode>(c, tol, len, v.tau1, v.tau2, v.sigma, v.u, v.gamma1, v.gamma2, v.opening,
+                                        v.dgamma1, v.dgamma2, v.du, t[0], t[1], t[2], t[3], code);
+    for (std::size_t j = 0; j < len; ++j) need[j] = static_cast<unsigned char>(code[j]);
   }
   ChunkCounts k;
   std::size_t refused = 0, split = 0;
