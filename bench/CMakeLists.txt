@@ -9,9 +9,22 @@ check_cxx_compiler_flag(-march=native IJ_HAS_MARCH_NATIVE)
 if(IJ_HAS_MARCH_NATIVE)
   list(APPEND IJ_BENCH_FLAGS -march=native)
 endif()
+# 512-bit vectors only where this CPU has AVX-512 (elsewhere the flag only
+# misstates the build in docs/performance.md)
+include(CheckCXXSourceCompiles)
 check_cxx_compiler_flag(-mprefer-vector-width=512 IJ_HAS_VW512)
 if(IJ_HAS_VW512 AND IJ_HAS_MARCH_NATIVE)
-  list(APPEND IJ_BENCH_FLAGS -mprefer-vector-width=512)
+  set(CMAKE_REQUIRED_FLAGS -march=native)
+  check_cxx_source_compiles([=[
+#if !defined(__AVX512F__)
+#error no AVX-512
+#endif
+int main() { return 0; }
+]=] IJ_NATIVE_HAS_AVX512)
+  unset(CMAKE_REQUIRED_FLAGS)
+  if(IJ_NATIVE_HAS_AVX512)
+    list(APPEND IJ_BENCH_FLAGS -mprefer-vector-width=512)
+  endif()
 endif()
 foreach(b bench_batch bench_paths bench_extensions)
   add_executable(${b} ${b}.cpp)
