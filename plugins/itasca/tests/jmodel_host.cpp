@@ -1,7 +1,7 @@
 // jmodel_host: drives the 3DEC/UDEC plugin (plugins/itasca) exactly as 3DEC
 // does and checks it against the relation (infilljoint::drive) and the
 // interface's rules. Exit code 0 when every check passes.
-//   jmodel_host interface|shear|states|restore|incline PLUGIN_FILE
+//   jmodel_host interface|shear|states|restore|incline|incline_turned PLUGIN_FILE
 #include <sstream>
 
 #include "host.hpp"  // the reference block host (examples/): Block, advance
@@ -451,8 +451,11 @@ int save_restore(const Plugin &plug) {
 // giving sigma = 10 MPa on a joint of 10 subcontacts inclined at beta = 35
 // deg, pre-sheared onto the line; translation only, gravity g (sin b, -cos b)
 // in the joint frame (x down the slope, y normal, the joint's normal +z of the
-// plugin's frame maps to the host's y).
-int incline(const Plugin &plug) {
+// plugin's frame maps to the host's y). turn_deg: the slope's direction in
+// the plugin's joint plane, (cos, sin, 0) of it (0: along x, where the
+// frame's round trip of the forces is exact; `incline_turned` runs 36.87 deg,
+// (0.8, 0.6, 0): not in ctest, it fails, see the commit that added it).
+int incline(const Plugin &plug, double turn_deg = 0.0) {
   JointModel *proto = plug.instance();
   const double g = 9.81, beta = 35.0 * pi / 180.0, L = 1.0, density = 2650.0;
   const double H = 10e6 / (density * g * std::cos(beta));
@@ -465,6 +468,9 @@ int incline(const Plugin &plug) {
   std::vector<Contact *> cs;
   for (int i = 0; i < n; ++i) cs.push_back(new Contact(*proto, a, sigma0 * a, DVect3(-tphi * sigma0 * a, 0, 0)));
   const double a_theory = g * (std::sin(beta) - std::cos(beta) * tphi);
+  const double cx = turn_deg == 0.0 ? 1.0 : std::cos(turn_deg * pi / 180.0),
+               cy = turn_deg == 0.0 ? 0.0 : std::sin(turn_deg * pi / 180.0);
+  for (Contact *c : cs) c->s.shear_force_ = DVect3(c->s.shear_force_.x() * cx, c->s.shear_force_.x() * cy, 0.0);
   // time step from the plugin's stiffnesses (per unit area x area), as 3DEC
   auto dt_of = [&] {
     double kx = 0, ky = 0;
@@ -478,8 +484,8 @@ int incline(const Plugin &plug) {
     double F[3] = {0, 0, 0};
     bool all = true;
     for (Contact *c : cs) {
-      c->run(DVect3(b.v[0] * dt, 0, 0), b.v[1] * dt);  // upper block moving +y: the joint opens
-      F[0] += c->s.shear_force_.x();
+      c->run(DVect3(b.v[0] * dt * cx, b.v[0] * dt * cy, 0), b.v[1] * dt);  // upper block moving +y: the joint opens
+      F[0] += c->s.shear_force_.x() * cx + c->s.shear_force_.y() * cy;
       F[1] += c->s.normal_force_;
       all = all && (c->s.state_ & slip_now);
     }
@@ -507,7 +513,7 @@ int incline(const Plugin &plug) {
 
 int main(int argc, char **argv) {
   if (argc != 3) {
-    std::fprintf(stderr, "usage: %s interface|shear|states|restore|incline PLUGIN_FILE\n", argv[0]);
+    std::fprintf(stderr, "usage: %s interface|shear|states|restore|incline|incline_turned PLUGIN_FILE\n", argv[0]);
     return 2;
   }
   const std::string cmd = argv[1];
@@ -519,6 +525,7 @@ int main(int argc, char **argv) {
   if (cmd == "states") f = host_states(plug);
   if (cmd == "restore") f = save_restore(plug);
   if (cmd == "incline") f = incline(plug);
+  if (cmd == "incline_turned") f = incline(plug, std::atan2(0.6, 0.8) * 180.0 / pi);
   if (f < 0) { std::fprintf(stderr, "unknown command %s\n", argv[1]); return 2; }
   std::printf("%s\n", f ? "FAILED" : "all checks passed");
   return f ? 1 : 0;
