@@ -323,8 +323,10 @@ def bounds(f):
     aos_floor = hosts.med(H[hosts.FLOOR["aos"]]["ns"])
     jm, s3 = "jmodel run(), one sub-contact per call", "ij_step3d, one contact per call"
     return {
-        "ij_step /": "one contact per call: one Heun step with no other contact beside it (the batch steps 4 to "
-                     "8 per vector); bound by its instruction count and register spills more than by one "
+        "ij_step /": "one contact per call: one Heun step with no other contact beside it (the batch takes 8 "
+                     "contacts per vector iteration with AVX2, 64 with AVX-512: explicit.hpp, ChunkCode, whose "
+                     "choice for AVX2 halved the batch's time and so raised this ratio); bound by its "
+                     "instruction count and register spills more than by one "
                      "dependency chain (taking the log -> exp chain of sigma^n out entirely saved only 6-8 % in an "
                      "A/B test). Zero increments (5 % of the contacts here) are short-cut "
                      "(detail::zero_increment).",
