@@ -91,6 +91,7 @@ if(INFILLJOINT_BUILD_TESTS AND UNIX)  # the test host loads the plugin with dlop
   add_test(NAME jmodel_host_states COMMAND jmodel_host states ${_plugin})
   add_test(NAME jmodel_save_restore COMMAND jmodel_host restore ${_plugin})
   add_test(NAME jmodel_incline COMMAND jmodel_host incline ${_plugin})
+  add_test(NAME jmodel_incline_turned COMMAND jmodel_host incline_turned ${_plugin})
 
   # run()'s in-domain test against the plugin without it (ij_state3d_project
   # on every call): the same bits (tests/jmodel_inside.cpp).

@@ -273,6 +273,43 @@ void test_zero_increments() {
   CHECK(n_same == n_short);
 }
 
+// A state on the Mohr-Coulomb line (tau = t sigma as the integrator tests
+// it) sheared forward at constant u slides with its stresses unchanged,
+// whatever the last bits of the increment: the explicit path's own test
+// (tau times a rounded 1/sigma) once let some increments harden it inward.
+void test_on_the_line() {
+  ij::Model m;
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  std::size_t n = 0, n_slid = 0;
+  for (int i = 0; i < 200; ++i) {
+    const double sg = 0.5 * std::pow(40.0, U(rng)), a = 2 * ij::pi * U(rng), T = m.t * sg;
+    double dg = 2e-5 * std::pow(10.0, U(rng));
+    for (int k = 0; k < 16; ++k, dg = std::nextafter(dg, 1.0)) {
+      ij::State s;
+      s.sigma = sg; s.tau = T; s.u = 0.05;
+      ij::State3D s3;
+      s3.sigma = sg; s3.tau1 = T * std::cos(a); s3.tau2 = T * std::sin(a); s3.u = 0.05;
+      const double on3 = std::hypot(s3.tau1, s3.tau2);
+      if (!(on3 >= m.t * sg)) continue;  // the rotated tau rounded inside: not on the line
+      ij::State one = s, arr = s;
+      ij::State3D arr3 = s3;
+      const double zero = 0.0, g1 = dg * s3.tau1 / on3, g2 = dg * s3.tau2 / on3;
+      CHECK(ij::explicit_step(m, one, dg, 0.0, 1e-6) == ij::Status::ok);
+      CHECK(ij::step_batch(m, 1, &arr, &dg, &zero, 1e-6, nullptr) == ij::Status::ok);
+      CHECK(ij::step3d_batch(m, 1, &arr3, &g1, &g2, &zero, 1e-6, nullptr) == ij::Status::ok);
+      n += 3;
+      for (const ij::State *r : {&one, &arr})
+        n_slid += (r->flags & ij::flag_sliding) && r->sigma == sg && std::fabs(r->tau - T) <= 1e-15 * T;
+      n_slid += (arr3.flags & ij::flag_sliding) && arr3.sigma == sg &&
+                std::fabs(std::hypot(arr3.tau1, arr3.tau2) - on3) <= 1e-15 * on3;
+    }
+  }
+  std::printf("on the line, forward shear at constant u: %zu of %zu calls slide with the stresses kept\n", n_slid, n);
+  CHECK(n > 3000);
+  CHECK(n_slid == n);
+}
+
 }  // namespace
 
 int main() {
@@ -283,5 +320,6 @@ int main() {
   test_fixed_direction();
   test_2d_and_substeps();
   test_zero_increments();
+  test_on_the_line();
   return CHECK_REPORT();
 }

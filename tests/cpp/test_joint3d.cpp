@@ -125,6 +125,41 @@ std::vector<Y> follow(const Chords &c, Step step) {
   return out;
 }
 
+// A rotating increment (tau reversed, |dgamma| 0.056 mm) that brings tau
+// onto the line, where it slides: the step converges with its tolerance to
+// the same state as the increment cut into many steps. The line test once
+// saw a state brought onto the line (tau1, tau2 scaled to t sigma) just
+// inside by the rounding of its norm and hardened it inward: results 0.7 %
+// apart at tol 1e-8 and 1e-12, none near the cut increment's.
+void reaching_the_line(const Model &m) {
+  State3D s0;
+  s0.tau1 = 0.040822652867049718; s0.tau2 = -0.14544255978235673; s0.sigma = 0.32043093300611325;
+  s0.u = -0.011507193825545905;
+  const double d1 = -0.037159914140687755, d2 = 0.041373286660590605, dn = 0.0021539625974998523;
+  auto cut = [&](int n) {
+    State3D s = s0;
+    for (int i = 0; i < n; ++i) CHECK(step3d(m, s, d1 / n, d2 / n, dn / n, 1e-12) == Status::ok);
+    return s;
+  };
+  const State3D r = cut(1000), r2 = cut(4000);
+  auto err = [&](const State3D &a, const State3D &b) {
+    return std::max(std::hypot(a.tau1 - b.tau1, a.tau2 - b.tau2) / (m.stress_scale + std::hypot(b.tau1, b.tau2)),
+                    std::fabs(a.sigma - b.sigma) / (m.stress_scale + b.sigma));
+  };
+  const double unc = err(r, r2);
+  CHECK(unc <= 1e-11);
+  CHECK((r.flags & flag_sliding) != 0);
+  for (double tol : {1e-8, 1e-10}) {
+    State3D a = s0, b = s0;
+    CHECK(step3d(m, a, d1, d2, dn, tol) == Status::ok);
+    CHECK(explicit_step3d(m, b, d1, d2, dn, tol) == Status::ok);
+    std::printf("onto the line, tol %g: error / tol %.3f (step3d), %.3f (explicit_step3d)\n", tol,
+                err(a, r) / tol, err(b, r) / tol);
+    CHECK(err(a, r) <= 10.0 * tol + unc && (a.flags & flag_sliding));
+    CHECK(err(b, r) <= 10.0 * tol + unc && (b.flags & flag_sliding));
+  }
+}
+
 }  // namespace
 
 int main() {
@@ -144,5 +179,6 @@ int main() {
     CHECK(e <= 10.0 * tol + unc);
     CHECK(ex <= 10.0 * tol + unc);
   }
+  reaching_the_line(m);
   return CHECK_REPORT();
 }

@@ -22,6 +22,7 @@
 
 #include "error_control.hpp"
 #include "moduli.hpp"
+#include "state.hpp"
 #include "vmath.hpp"
 
 namespace infilljoint {
@@ -187,8 +188,16 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
   const double x0r = T * inv_s;
   const double x0 = x0r < c.t ? x0r : c.t;
   const bool dil = x0 >= c.tc;
-  // (3D: T is a norm, and a NaN tau fails frame_ok)
-  bool ok = s_ok & prod_ok & frame_ok & (D3 || T >= 0.0) & (x0r < c.t) & (nrm <= DBL_MAX);
+  // (3D: T is a norm, and a NaN tau fails frame_ok) Clearly below the line:
+  // a state within a few ulps of it takes the scalar step, whose test
+  // decides whether it slides (T >= t sigma, in 3D T by hypot and within
+  // norm_rounding: events.hpp select_mode, joint3d.hpp along). x0r, from a
+  // reciprocal whose rounding depends on the increment, and T, a sqrt here,
+  // can put a state on the line just inside it, which the explicit step
+  // would harden inward instead of letting it slide.
+  constexpr double inside = 1.0 - 2.0 * norm_rounding;
+  bool ok = s_ok & prod_ok & frame_ok & (D3 || T >= 0.0) & (x0r < c.t) & (T < inside * c.t * s) &
+            (nrm <= DBL_MAX);
   bool fit = true;                         // the checks a smaller step may pass
   ContactCode split = contact_refused;  // the predicted substeps if only those fail
   if constexpr (Opts::opening) ok = ok & (opening == 0.0);

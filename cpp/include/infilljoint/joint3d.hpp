@@ -136,8 +136,12 @@ inline Status along(const Model &m, State3D &s, const Control3D &c, double h, co
   double e1, e2;
   axis(s, dg1, dg2, e1, e2);
   const double dpar = dg1 * e1 + dg2 * e2;
+  // A norm within rounding of the line is on it: the 2D flow's exact test
+  // (T >= t sigma) would otherwise harden a state brought onto the line by
+  // check_state inward instead of letting it slide, by the last bit of T.
+  const double limit = m.law(s.sigma, s.slide).t * s.sigma;
   State w;
-  w.tau = T;
+  w.tau = T >= (1.0 - norm_rounding) * limit ? limit : T;
   w.sigma = s.sigma;
   w.u = s.u;
   w.gamma = 0.0;

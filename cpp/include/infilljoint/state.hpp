@@ -1,6 +1,7 @@
 // The state of one joint (one contact of a host) and its admissibility.
 #pragma once
 
+#include <cfloat>
 #include <cmath>
 #include <cstdint>
 
@@ -28,6 +29,11 @@ struct State {
 
 // Relative slack for a state computed elsewhere to count as on the line.
 constexpr double line_slack = 1e-12;
+
+// Relative band below the line in which a 3D |tau| counts as on it: the
+// norm of components brought onto the line (tau1, tau2 scaled by t sigma /
+// |tau|) rounds to within a few ulps of t sigma, either side.
+constexpr double norm_rounding = 4.0 * DBL_EPSILON;
 
 // Checks a state given to the library; snaps |tau| onto the friction line
 // when it lies outside by rounding only.
