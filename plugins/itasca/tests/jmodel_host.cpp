@@ -454,7 +454,9 @@ int save_restore(const Plugin &plug) {
 // plugin's frame maps to the host's y). turn_deg: the slope's direction in
 // the plugin's joint plane, (cos, sin, 0) of it (0: along x, where the
 // frame's round trip of the forces is exact; `incline_turned` runs 36.87 deg,
-// (0.8, 0.6, 0): not in ctest, it fails, see the commit that added it).
+// (0.8, 0.6, 0), where the rounded components put the state on the line
+// just inside it by its norm: 9.4 % too fast until the 3D step counted such
+// a norm as on the line, state.hpp norm_rounding).
 int incline(const Plugin &plug, double turn_deg = 0.0) {
   JointModel *proto = plug.instance();
   const double g = 9.81, beta = 35.0 * pi / 180.0, L = 1.0, density = 2650.0;
