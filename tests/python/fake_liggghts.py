@@ -79,7 +79,7 @@ def main(argv):
         Path(v["restart_file"]).write_text("restart")
         scr.write("STATE xc=0.005 yc=0.014 ycbot=0.001 lx=0.01 lz=0.01 ngouge=400 ntop=50 nbot=50\n")
     else:  # a branch: legs in order, each a block of variables and an include
-        blocks = re.split(r"^include \S+/(leg_ctd|leg_shear)\.in$", text, flags=re.M)
+        blocks = re.split(r"^include \S+/(leg_ctd|leg_shear|servo_filter)\.in$", text, flags=re.M)
         for body, kind in zip(blocks[0::2], blocks[1::2]):
             p = variables(body)
             Path(p["raw_file"]).write_text(raw_rows("ctd" if kind == "leg_ctd" else "shear", p))

@@ -80,6 +80,9 @@ class Config:
     servo_load_kpz: float = 0.0        # proportional gain x the gouge's impedance sqrt(rho_b M)
     servo_load_ti: float = 8.0         # integral time, in wave crossing times H/c of the gouge
     servo_load_alpha_max: float = 0.8  # cap: k_p dt K_w (1.24 diverged at 5 MPa, docs/dem.md)
+    servo_load_filter: float = 0.0     # M > 0 (steps; needs servo_load_kpz > 0): the proportional term
+                                       # acts on the error low-pass filtered over M steps (dem/servo_filter.in),
+                                       # and the cap is alpha_max x M; 0: unfiltered, the drivers as before
     # non-viscous (Cundall) damping of the gouge in every branch (paper eq. 19; dem/damping.in; not
     # a sample field): -D |F| sign(v) per force component of each gouge particle, torques undamped.
     # 0: none, the drivers are those of the deck without it
@@ -154,6 +157,11 @@ class Config:
             raise Refusal(f"servo_load_kpz, servo_load_ti, servo_load_alpha_max (--set): must be >= 0, > 0, > 0 "
                           f"(kpz 0: the preparation gains), got {self.servo_load_kpz!r}, "
                           f"{self.servo_load_ti!r}, {self.servo_load_alpha_max!r}")
+        w = self.servo_load_filter
+        if not (isinstance(w, (int, float)) and (w == 0 or (1 <= w < 1e6 and self.servo_load_kpz > 0))):
+            raise Refusal(f"servo_load_filter (--set): 0 (off) or a filter time in steps in [1, 1e6) with "
+                          f"servo_load_kpz > 0 (its gains are the gouge-impedance ones); got {w!r} with "
+                          f"servo_load_kpz = {self.servo_load_kpz!r}")
         if not (isinstance(self.damping_nonviscous, (int, float)) and 0 <= self.damping_nonviscous < 1) \
                 or self.damping_frame not in DAMPING_FRAMES:
             raise Refusal(f"damping_nonviscous, damping_frame (--set): D must lie in [0, 1) and the frame be one of "

@@ -72,7 +72,7 @@ def deck_dir():
 #: deck's digest (adding or editing one leaves the other drivers, and so the
 #: branches `--resume` reuses, unchanged); a driver including one carries its
 #: digest (`deck_digest(deck, (name,))`) in a variable of its own
-OPTIONAL_DECK_FILES = ("damping.in",)
+OPTIONAL_DECK_FILES = ("damping.in", "servo_filter.in")
 
 
 def deck_digest(deck: Path, files=None) -> str:

@@ -163,7 +163,11 @@ def build_plan(cfg: Config, dv: dict, H: float, lam: float = 1.0, only=None, gai
 
 def branch_driver_text(cfg, branch: Branch, common: dict, servo_gains) -> str:
     """The LIGGGHTS driver of one branch (its variables, then the deck files)."""
-    lines = [driver_vars(dict(common, restart_in=branch.restart_in)),
+    # the filtered servo's digest goes to the legs that include its file only: a branch
+    # without servo legs (virgin CTD, CND) keeps its driver and --resume reuses it
+    filter_digest = common.get("servo_filter_digest")
+    head = {k: v for k, v in common.items() if k != "servo_filter_digest"}
+    lines = [driver_vars(dict(head, restart_in=branch.restart_in)),
              "include ${dem_dir}/branch.in\n", damping_text(cfg)]
     if "_g" in branch.restart_in:
         # the state was saved in the middle of a shear: rest first (plate held)
@@ -187,7 +191,13 @@ def branch_driver_text(cfg, branch: Branch, common: dict, servo_gains) -> str:
                      rest_file=rest_name(leg), rest_load=int(bool(cfg.rest_load_held)),
                      rest_steps=(cfg.rest_steps if leg.part == last_part[leg.name]
                                  else 0))
-            lines.append(driver_vars(v) + "include ${dem_dir}/leg_shear.in\n")
+            if p["servo"] and cfg.servo_load_filter > 0:
+                # the low-pass filtered servo (dem/servo_filter.in); a CND leg keeps leg_shear.in
+                v.update(servo_filter=cfg.servo_load_filter,
+                         **({"servo_filter_digest": filter_digest} if filter_digest else {}))
+                lines.append(driver_vars(v) + "include ${dem_dir}/servo_filter.in\nunfix servo_lp\n")
+            else:
+                lines.append(driver_vars(v) + "include ${dem_dir}/leg_shear.in\n")
         if leg.restart_out:
             lines.append(f"write_restart {leg.restart_out}\n")
     return "".join(lines)

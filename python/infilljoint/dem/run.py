@@ -203,6 +203,8 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
     common.update(xc0=st["xc"], yc0=st["yc"])
     if cfg.damping_nonviscous > 0:  # the branch drivers include dem/damping.in
         common.update(damping_digest=deck_digest(deck, ("damping.in",)))
+    if cfg.servo_load_filter > 0:  # the servo legs' drivers include dem/servo_filter.in
+        common.update(servo_filter_digest=deck_digest(deck, ("servo_filter.in",)))
     # ---- paths -------------------------------------------------------------
     # the virgin CTD runs first: it fixes the length scale (see docs/dem.md)
     virgin, pv = build_plan(cfg, dv, H, 1.0, only="virgin")

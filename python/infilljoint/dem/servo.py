@@ -78,11 +78,14 @@ def loading_gains(cfg, dv, H: float, solid_fraction: float | None, ctd_u, ctd_si
     Z = math.sqrt(rho_b * M)
     c = math.sqrt(M / rho_b)
     kw = contact_layer_stiffness(cfg, dv)
-    kp = min(cfg.servo_load_kpz / Z, cfg.servo_load_alpha_max / (dv["dt"] * kw))
+    # a filter of M steps (servo_load_filter) divides the step-to-step gain by about M
+    kp = min(cfg.servo_load_kpz / Z, cfg.servo_load_alpha_max * max(cfg.servo_load_filter, 1.0) / (dv["dt"] * kw))
     t_cross = H / c
     ti_steps = cfg.servo_load_ti * t_cross / dv["dt"]
     return {"kp": kp, "ki": kp / ti_steps, "modulus_M_Pa": M, "impedance_Z_Pa_s_per_m": Z,
             "wave_speed_m_per_s": c, "crossing_time_steps": t_cross / dv["dt"],
             "integral_time_steps": ti_steps, "kp_times_Z": kp * Z,
             "alpha_contact_layer": kp * dv["dt"] * kw, "K_wall_est_Pa_per_m": kw,
-            "rule": "impedance of the gouge (servo_load_kpz / Z), capped by servo_load_alpha_max"}
+            "filter_steps": cfg.servo_load_filter,
+            "rule": "impedance of the gouge (servo_load_kpz / Z), capped by servo_load_alpha_max"
+                    + (" x servo_load_filter; proportional term on the filtered error" if cfg.servo_load_filter else "")}
