@@ -26,7 +26,12 @@ k_p dt K_w <= `servo_load_alpha_max`; and an integral time of
 `servo_load_ti` crossing times, several times the proportional time constant,
 so that the loop is damped. M is the tangent of the virgin CTD at the leg's
 sigma0 (the sheared sample can be softer: the gain is then below the matched
-one, which is the safe side)."""
+one, which is the safe side).
+
+With `servo_load_filter` = N_f > 0 the proportional term acts on the error
+low-pass filtered over N_f steps (dem/servo_filter.in): the filter divides the
+step-to-step gain of the contact layer by about N_f, so the cap becomes
+alpha_max N_f and kpz can be tens (30 on the smoke samples, docs/dem.md)."""
 
 from __future__ import annotations
 
