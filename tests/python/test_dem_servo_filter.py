@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import re
 import shutil
+import subprocess
 
 import numpy as np
 import pytest
 
 from infilljoint.dem import config, plan, servo
-from infilljoint.dem.liggghts import deck_digest, deck_dir
+from infilljoint.dem.liggghts import deck_digest, deck_dir, find_liggghts
 from infilljoint.outputs import Refusal
 from test_dem_damping import COMMON, _drivers
 from test_dem_runner import _branches_run, _run, fake  # noqa: F401  (the stand-in fixture)
@@ -118,3 +119,82 @@ def test_resume_with_the_filter_reruns_the_servo_branches_only(fake, tmp_path): 
     assert not again & {"br_virgin.in", "br_cnd_sigma01.in", "br_cnd_sigma05.in"}
     digest = deck_digest(deck_dir(), ("servo_filter.in",))
     assert f"variable servo_filter_digest string {digest}\n" in (out / "work" / "br_cnl_sigma01.in").read_text()
+
+
+# two atoms, no contacts: the "plate" and the servo's inert atom; sigma steps by +10 %
+# at step 300 whatever the plate does, so the plate's path is the servo law's own output
+MINI = """units si
+atom_style atomic
+atom_modify map array sort 0 0.0
+boundary p p p
+region box block 0 1 0 1 0 1 units box
+create_box 1 box
+create_atoms 1 single 0.5 0.5 0.5 units box
+create_atoms 1 single 0.5 0.1 0.5 units box
+mass 1 1.0
+pair_style none
+neighbor 0.01 bin
+timestep {dt}
+group top id 1
+group ctrl id 2
+variable zero equal 0.0
+variable gam equal xcm(top,x)-0.5
+variable yc equal xcm(top,y)
+variable u equal -(v_yc-0.5)
+variable tau equal 0.0
+variable sig equal 1e6*(1+0.1*(step>=300))
+thermo 100000
+variable dem_dir string {deck}
+variable leg string mini:0
+variable raw_file string raw.txt
+variable rest_file string rest.txt
+variable v_shear equal 1
+variable gam_stop equal 8e-4
+variable servo equal 1
+variable sig0 equal 1e6
+variable k_cns equal 0
+variable kp equal {kp}
+variable ki equal {ki}
+variable nout equal 10
+variable chunk equal 100
+variable rest_steps equal 200
+variable rest_load equal 1
+variable servo_filter equal {N}
+include ${{dem_dir}}/servo_filter.in
+unfix servo_lp
+"""
+
+
+def _law(n_steps, N, kp, ki, dt):
+    """u after each step of v_y = -(k_p f + I), f <- f + (e - f)/N at the end of each step
+    (and once at the setup run), I <- I + k_i e before the plate moves."""
+    sig = lambda n: 1e6 * (1 + 0.1 * (n >= 300))  # noqa: E731
+    f = (1e6 - sig(0)) / N
+    I = y = 0.0
+    u = []
+    for n in range(1, n_steps + 1):
+        e = 1e6 - sig(n)
+        I += ki * e
+        y -= (kp * f + I) * dt
+        f += (e - f) / N
+        u.append(-y)
+    return np.array(u)
+
+
+@pytest.mark.skipif(find_liggghts() is None, reason="LIGGGHTS not installed")
+def test_liggghts_runs_the_filtered_law_through_the_leg_and_the_held_load_rest(tmp_path):
+    """The deck file in LIGGGHTS: the plate follows the filtered law step by step through
+    the leg's chunks (the fix keeps its state across runs) and the held-load rest, and
+    that path is not the unfiltered law's."""
+    kp, ki, dt, N = 1e-7, 1e-11, 1e-6, 20
+    (tmp_path / "mini.in").write_text(MINI.format(dt=dt, deck=deck_dir(), kp=kp, ki=ki, N=N))
+    subprocess.run([find_liggghts(), "-in", "mini.in", "-log", "none", "-screen", "screen"], cwd=tmp_path,
+                   check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    screen = (tmp_path / "screen").read_text()
+    assert "LEGEND mini:0" in screen and "REST1 mini:0" in screen
+    rows = [r.split() for f in ("raw.txt", "rest.txt") for r in (tmp_path / f).read_text().splitlines()]
+    u = np.array([float(r[1]) for r in rows if len(r) == 5])    # one sample a step (nout 10)
+    assert len(u) == 1000                                        # 800 steps of shear, 200 of rest
+    law = _law(len(u), N, kp, ki, dt)
+    assert np.abs(u - law).max() < 1e-9 * np.abs(law).max()
+    assert np.abs(u - _law(len(u), 1, kp, ki, dt)).max() > 1e-2 * np.abs(law).max()
