@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstring>
 #include <memory>
+#include <mutex>
 #include <new>
 #include <stdexcept>
 #include <string>
@@ -176,17 +177,43 @@ std::vector<Double> &JModelInfillJoint::edit() {
   return *pending_;
 }
 
+// Equal sets (bit for bit) adopted by different objects share one Adopted:
+// 3DEC sets the properties on each sub-contact's object, and a set of its
+// own per object put one ij_model per sub-contact in memory, which run()
+// then missed in cache on every call. The registry holds the sets in use
+// (weak: a set goes with its last object); run() never sees it, and
+// initialize() may run on several threads at once, hence the lock.
+std::shared_ptr<const JModelInfillJoint::Adopted> JModelInfillJoint::shared_set(const std::vector<Double> &v) {
+  static std::mutex lock;
+  static std::vector<std::weak_ptr<const Adopted>> sets;
+  const std::lock_guard<std::mutex> hold(lock);
+  std::shared_ptr<const Adopted> found;
+  for (std::size_t k = 0; k < sets.size();) {
+    std::shared_ptr<const Adopted> a = sets[k].lock();
+    if (!a) {  // expired: dropped
+      sets[k] = sets.back();
+      sets.pop_back();
+      continue;
+    }
+    if (!found && a->values.size() == v.size() && std::memcmp(a->values.data(), v.data(), v.size() * sizeof(Double)) == 0)
+      found = a;
+    ++k;
+  }
+  if (found) return found;
+  int code = IJ_OK;
+  std::size_t bad = 0;
+  ij_model *m = make_model(v, code, bad);
+  if (!m)
+    fail(code, "property " + property_name(bad) + " = " + std::to_string(v[bad]) +
+                   " (checked with the whole set; the previous set stays in use)");
+  found = std::make_shared<const Adopted>(v, m);
+  sets.push_back(found);
+  return found;
+}
+
 void JModelInfillJoint::adopt() {
   if (!pending_) return;
-  if (*pending_ != adopted_->values) {
-    int code = IJ_OK;
-    std::size_t bad = 0;
-    ij_model *m = make_model(*pending_, code, bad);
-    if (!m)
-      fail(code, "property " + property_name(bad) + " = " + std::to_string((*pending_)[bad]) +
-                     " (checked with the whole set; the previous set stays in use)");
-    adopted_ = std::make_shared<const Adopted>(*pending_, m);
-  }
+  if (*pending_ != adopted_->values) adopted_ = shared_set(*pending_);
   pending_.reset();
 }
 

@@ -70,7 +70,8 @@ class JModelInfillJoint : public JointModel {
   // The last property set that passed validation and its model of the C
   // ABI: what run() uses. Immutable, so clone() and copy() share it: one set
   // in memory and in cache for all sub-contacts, not one per sub-contact
-  // (3DEC holds one object per sub-contact, far more than the caches).
+  // (3DEC holds one object per sub-contact, far more than the caches);
+  // objects that adopt equal sets on their own share one too (shared_set).
   struct Adopted;
   std::shared_ptr<const Adopted> adopted_;
   // The sub-contact's state of the relation (the forces are the host's):
@@ -88,6 +89,7 @@ class JModelInfillJoint : public JointModel {
   const std::vector<Double> &values() const;      // the properties as set: pending_, else the adopted set
   std::vector<Double> &edit();                    // pending_, made from the adopted set if null
   void adopt();                                   // values() -> adopted_ (throws if invalid)
+  static std::shared_ptr<const Adopted> shared_set(const std::vector<Double> &v);  // the one Adopted of v (throws if invalid)
   void take_properties(const JModelInfillJoint &o);
   void take_contact(const JModelInfillJoint &o);
   Double adopted(const char *name) const;     // a property of the set in use

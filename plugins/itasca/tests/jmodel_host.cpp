@@ -94,6 +94,24 @@ int interface(const Plugin &plug) {
   set(*c.model, "phi_c_deg", 20.0);
   check(thrown([&] { c.run(DVect3(1e-6, 0, 0), 0.0); }).empty(), "set fixed: the next cycle runs");
 
+  // Sub-contacts given equal sets share one adopted set (the plugin's
+  // registry); each still runs the set it was given: p30 and q30 alike bit
+  // for bit, r40 (adopted between them) stiffer in shear.
+  {
+    Contact p30(*proto, A, 5e6 * A, DVect3(0, 0, 0)), r40(*proto, A, 5e6 * A, DVect3(0, 0, 0)),
+        q30(*proto, A, 5e6 * A, DVect3(0, 0, 0));
+    set(*p30.model, "phi_deg", 30.0);
+    set(*r40.model, "phi_deg", 40.0);
+    set(*q30.model, "phi_deg", 30.0);
+    for (int k = 0; k < 400; ++k)
+      for (Contact *q : {&p30, &r40, &q30}) q->run(DVect3(1e-5, 0, 0), 0.0);
+    const double x30 = p30.tau() / p30.sigma(), x40 = r40.tau() / r40.sigma();
+    check(Snapshot(p30.s) == Snapshot(q30.s) && get(*r40.model, "phi_deg") == 40.0 && get(*q30.model, "phi_deg") == 30.0 &&
+              x40 > 1.05 * x30,
+          "equal sets on different sub-contacts: the same bits; the set adopted between them (phi 40) its own path");
+    std::printf("    (tau/sigma after 4 mm: %.6f at phi 30, %.6f at phi 40)\n", x30, x40);
+  }
+
   // factor of safety: tan(phi) and tan(phi_c) scaled
   check(c.model->supportsPropertyScaling() && c.model->supportsStressStrengthRatio(), "supports scaling and the ratio");
   c.s.shear_force_ = DVect3(0, 0.1 * c.s.normal_force_, 0);  // inside the scaled cone too
