@@ -565,8 +565,10 @@ INFILLJOINT_NOINLINE ContactCode explicit_retry(const ExplicitConstants &c, doub
 // step too (it checks the state and sets the flags, as one call always did).
 // taken (if not null) receives the number of explicit substeps taken (1, 2,
 // 4, 8, 16 or 64), or 0 when scalar() took the contact (tangent.hpp follows the path).
+// Inlined into each entry point: out of line, the call passed the state's
+// fields by reference through the stack and the closure of scalar() with them.
 template <class Opts, bool D3, class Scalar>
-Status explicit_one(const Model &m, double tol, double &tau1, double &tau2, double &sigma, double &u,
+INFILLJOINT_INLINE Status explicit_one(const Model &m, double tol, double &tau1, double &tau2, double &sigma, double &u,
                     double &gamma1, double &gamma2, double opening, double dg1, double dg2, double dn,
                     std::uint32_t &flags, Scalar &&scalar, int *taken = nullptr) {
   if (const Status st = check_tolerance(tol); st != Status::ok) return st;
