@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <iterator>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <new>
@@ -180,35 +182,35 @@ std::vector<Double> &JModelInfillJoint::edit() {
 // Equal sets (bit for bit) adopted by different objects share one Adopted:
 // 3DEC sets the properties on each sub-contact's object, and a set of its
 // own per object put one ij_model per sub-contact in memory, which run()
-// then missed in cache on every call. The registry holds the sets in use
-// (weak: a set goes with its last object); run() never sees it, and
-// initialize() may run on several threads at once, hence the lock.
+// then missed in cache on every call. The registry maps the sets' bits to
+// the sets in use (weak: a set goes with its last object), ordered so that
+// a scene with a set per sub-contact adopts in O(log n); expired entries
+// are swept when the map has doubled since the last sweep. run() never sees
+// it, and initialize() may run on several threads at once, hence the lock.
 std::shared_ptr<const JModelInfillJoint::Adopted> JModelInfillJoint::shared_set(const std::vector<Double> &v) {
   static std::mutex lock;
-  static std::vector<std::weak_ptr<const Adopted>> sets;
+  static std::map<std::vector<std::uint64_t>, std::weak_ptr<const Adopted>> sets;
+  static std::size_t sweep_at = 64;
+  std::vector<std::uint64_t> key(v.size());
+  std::memcpy(key.data(), v.data(), v.size() * sizeof(Double));
   const std::lock_guard<std::mutex> hold(lock);
-  std::shared_ptr<const Adopted> found;
-  for (std::size_t k = 0; k < sets.size();) {
-    std::shared_ptr<const Adopted> a = sets[k].lock();
-    if (!a) {  // expired: dropped
-      sets[k] = sets.back();
-      sets.pop_back();
-      continue;
-    }
-    if (!found && a->values.size() == v.size() && std::memcmp(a->values.data(), v.data(), v.size() * sizeof(Double)) == 0)
-      found = a;
-    ++k;
-  }
-  if (found) return found;
+  std::weak_ptr<const Adopted> &entry = sets[key];
+  if (std::shared_ptr<const Adopted> found = entry.lock()) return found;
   int code = IJ_OK;
   std::size_t bad = 0;
   ij_model *m = make_model(v, code, bad);
-  if (!m)
+  if (!m) {
+    sets.erase(key);
     fail(code, "property " + property_name(bad) + " = " + std::to_string(v[bad]) +
                    " (checked with the whole set; the previous set stays in use)");
-  found = std::make_shared<const Adopted>(v, m);
-  sets.push_back(found);
-  return found;
+  }
+  std::shared_ptr<const Adopted> made = std::make_shared<const Adopted>(v, m);
+  entry = made;
+  if (sets.size() >= sweep_at) {
+    for (auto it = sets.begin(); it != sets.end();) it = it->second.expired() ? sets.erase(it) : std::next(it);
+    sweep_at = 2 * std::max<std::size_t>(64, sets.size());
+  }
+  return made;
 }
 
 void JModelInfillJoint::adopt() {
