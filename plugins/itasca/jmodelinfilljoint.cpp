@@ -6,7 +6,10 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <iterator>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <new>
 #include <stdexcept>
 #include <string>
@@ -176,17 +179,43 @@ std::vector<Double> &JModelInfillJoint::edit() {
   return *pending_;
 }
 
+// Equal sets (bit for bit) adopted by different objects share one Adopted:
+// 3DEC sets the properties on each sub-contact's object, and a set of its
+// own per object put one ij_model per sub-contact in memory, which run()
+// then missed in cache on every call. The registry maps the sets' bits to
+// the sets in use (weak: a set goes with its last object), ordered so that
+// a scene with a set per sub-contact adopts in O(log n); expired entries
+// are swept when the map has doubled since the last sweep. run() never sees
+// it, and initialize() may run on several threads at once, hence the lock.
+std::shared_ptr<const JModelInfillJoint::Adopted> JModelInfillJoint::shared_set(const std::vector<Double> &v) {
+  static std::mutex lock;
+  static std::map<std::vector<std::uint64_t>, std::weak_ptr<const Adopted>> sets;
+  static std::size_t sweep_at = 64;
+  std::vector<std::uint64_t> key(v.size());
+  std::memcpy(key.data(), v.data(), v.size() * sizeof(Double));
+  const std::lock_guard<std::mutex> hold(lock);
+  std::weak_ptr<const Adopted> &entry = sets[key];
+  if (std::shared_ptr<const Adopted> found = entry.lock()) return found;
+  int code = IJ_OK;
+  std::size_t bad = 0;
+  ij_model *m = make_model(v, code, bad);
+  if (!m) {
+    sets.erase(key);
+    fail(code, "property " + property_name(bad) + " = " + std::to_string(v[bad]) +
+                   " (checked with the whole set; the previous set stays in use)");
+  }
+  std::shared_ptr<const Adopted> made = std::make_shared<const Adopted>(v, m);
+  entry = made;
+  if (sets.size() >= sweep_at) {
+    for (auto it = sets.begin(); it != sets.end();) it = it->second.expired() ? sets.erase(it) : std::next(it);
+    sweep_at = 2 * std::max<std::size_t>(64, sets.size());
+  }
+  return made;
+}
+
 void JModelInfillJoint::adopt() {
   if (!pending_) return;
-  if (*pending_ != adopted_->values) {
-    int code = IJ_OK;
-    std::size_t bad = 0;
-    ij_model *m = make_model(*pending_, code, bad);
-    if (!m)
-      fail(code, "property " + property_name(bad) + " = " + std::to_string((*pending_)[bad]) +
-                     " (checked with the whole set; the previous set stays in use)");
-    adopted_ = std::make_shared<const Adopted>(*pending_, m);
-  }
+  if (*pending_ != adopted_->values) adopted_ = shared_set(*pending_);
   pending_.reset();
 }
 
