@@ -325,10 +325,12 @@ def bounds(f):
     return {
         "ij_step /": "one contact per call: one Heun step with no other contact beside it (the batch takes 8 "
                      "contacts per vector iteration with AVX2, 64 with AVX-512: explicit.hpp, ChunkCode, whose "
-                     "choice for AVX2 halved the batch's time and so raised this ratio); bound by its "
-                     "instruction count and register spills more than by one "
-                     "dependency chain (taking the log -> exp chain of sigma^n out entirely saved only 6-8 % in an "
-                     "A/B test). Zero increments (5 % of the contacts here) are short-cut "
+                     "choice for AVX2 halved the batch's time and so raised this ratio); it is the batch's arithmetic one "
+                     "contact at a time (about 790 instructions in 2D, 1000 in 3D, at about 2.7 per cycle: "
+                     "callgrind and perf), which the AVX2 batch does for 4 contacts per instruction: the ratio is "
+                     "about the vector width (against the SSE2 batch, INFILLJOINT_ISA=sse2, 1.8). A -march=native "
+                     "single call gains nothing, and taking the log -> exp chain of sigma^n out entirely saved "
+                     "only 6-8 % in an A/B test. Zero increments (5 % of the contacts here) are short-cut "
                      "(detail::zero_increment).",
         "ij_step3d /": "as ij_step; the 3D step's end point adds a frame (two square roots and a division).",
         "jmodel run()": "the shim's own work and memory: beside ij_step3d run() builds the frame of tau and ds "
