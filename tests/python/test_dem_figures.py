@@ -86,22 +86,41 @@ def test_not_a_data_folder(tmp_path):
 from test_dem_smoke import ROOT  # noqa: E402
 
 DATA = ROOT / "data" / "dem"   # issue 9's full run of the Table 1 deck (docs/dem.md)
-NOT_YET = pytest.mark.xfail(strict=True, reason="issue 9, open: phi_c 16.5 deg (12 +- 4)")
-FIGURES = ["ctd_0.07", "ctd_0.21", "ctd_0.35", "ctd_0.58", "G_gamma0", "N_gamma0", "phi",
-           pytest.param("phi_c", marks=NOT_YET)]
+# the same deck and plan with the filtered servo, the held-load rest and the
+# 1 MPa legs at half the rate (docs/dem.md, "The whole plan with the filtered servo")
+FILTERED = ROOT / "data" / "dem_filtered"
 
 
-@pytest.mark.parametrize("figure", FIGURES)
-def test_committed_dem_meets_the_papers_figure(figure):
-    """Computed from the committed CSV files, within the tolerances of issue 9
-    (strict xfail: the figures not met yet fail the suite the day they pass)."""
-    m = figures.misfits(figures.macro_figures(DATA))
-    assert abs(m[figure]) <= 1.0, (figure, m[figure])
+def _not_yet(why):
+    return pytest.mark.xfail(strict=True, reason=f"issue 9, open: {why}")
 
 
-@pytest.mark.xfail(strict=True, reason="issue 9, open: servo rms 2.3 % at 1 MPa, rest "
-                   "relaxation 9.6 % after the CNL at 5 MPa")
-def test_committed_dem_quasi_static_control():
-    f = figures.macro_figures(DATA)
-    tol = features.PAPER_DEM_TOLERANCE
-    assert f["servo_rms_max"] <= tol["servo_rms"] and f["rest_relaxation_max"] <= tol["rest_relaxation"]
+# per folder: the figures of issue 9's item 3 (strict xfail: the ones not met
+# yet fail the suite the day they pass, so the test moves with the data)
+CASES = [
+    (DATA, "ctd_0.07"), (DATA, "ctd_0.21"), (DATA, "ctd_0.35"), (DATA, "ctd_0.58"), (DATA, "G_gamma0"),
+    (DATA, "N_gamma0"), (DATA, "phi"),
+    pytest.param(DATA, "phi_c", marks=_not_yet("phi_c 16.5 deg (12 +- 4)")),
+    pytest.param(DATA, "quasi_static", marks=_not_yet("servo rms 2.3 % at 1 MPa, rest relaxation 9.6 % "
+                                                      "after the CNL at 5 MPa")),
+    (FILTERED, "ctd_0.07"), (FILTERED, "ctd_0.21"), (FILTERED, "ctd_0.35"), (FILTERED, "ctd_0.58"),
+    (FILTERED, "G_gamma0"), (FILTERED, "N_gamma0"),
+    pytest.param(FILTERED, "phi", marks=_not_yet("friction angle 32.5 deg (29 +- 3)")),
+    pytest.param(FILTERED, "phi_c", marks=_not_yet("phi_c 16.6 deg (12 +- 4)")),
+    (FILTERED, "quasi_static"),
+]
+
+
+@pytest.mark.parametrize("folder,figure", CASES, ids=lambda v: v.name if hasattr(v, "name") else v)
+def test_committed_dem_meets_the_papers_figure(folder, figure):
+    """Computed from the committed CSV files, within the tolerances of issue 9:
+    the macro figures, and the quasi-static control (servo rms, rest-phase
+    relaxation of the CNL legs)."""
+    f = figures.macro_figures(folder)
+    if figure == "quasi_static":
+        tol = features.PAPER_DEM_TOLERANCE
+        assert f["servo_rms_max"] <= tol["servo_rms"], f["servo_rms_max"]
+        assert f["rest_relaxation_max"] <= tol["rest_relaxation"], f["rest_relaxation_max"]
+    else:
+        m = figures.misfits(f)
+        assert abs(m[figure]) <= 1.0, (figure, m[figure])
