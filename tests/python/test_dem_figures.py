@@ -90,25 +90,18 @@ DATA = ROOT / "data" / "dem"   # issue 9's full run of the Table 1 deck (docs/de
 # 1 MPa legs at half the rate (docs/dem.md, "The whole plan with the filtered servo")
 FILTERED = ROOT / "data" / "dem_filtered"
 
-
-def _not_yet(why):
-    return pytest.mark.xfail(strict=True, reason=f"issue 9, open: {why}")
-
-
-# per folder: the figures of issue 9's item 3 (strict xfail: the ones not met
-# yet fail the suite the day they pass, so the test moves with the data)
-CASES = [
-    (DATA, "ctd_0.07"), (DATA, "ctd_0.21"), (DATA, "ctd_0.35"), (DATA, "ctd_0.58"), (DATA, "G_gamma0"),
-    (DATA, "N_gamma0"), (DATA, "phi"),
-    pytest.param(DATA, "phi_c", marks=_not_yet("phi_c 16.5 deg (12 +- 4)")),
-    pytest.param(DATA, "quasi_static", marks=_not_yet("servo rms 2.3 % at 1 MPa, rest relaxation 9.6 % "
-                                                      "after the CNL at 5 MPa")),
-    (FILTERED, "ctd_0.07"), (FILTERED, "ctd_0.21"), (FILTERED, "ctd_0.35"), (FILTERED, "ctd_0.58"),
-    (FILTERED, "G_gamma0"), (FILTERED, "N_gamma0"),
-    pytest.param(FILTERED, "phi", marks=_not_yet("friction angle 32.5 deg (29 +- 3)")),
-    pytest.param(FILTERED, "phi_c", marks=_not_yet("phi_c 16.6 deg (12 +- 4)")),
-    (FILTERED, "quasi_static"),
-]
+FIGURES = ["ctd_0.07", "ctd_0.21", "ctd_0.35", "ctd_0.58", "G_gamma0", "N_gamma0", "phi", "phi_c",
+           "quasi_static"]
+# per folder, the figures of issue 9's item 3 not met yet (strict xfail: they
+# fail the suite the day they pass, so the test moves with the data)
+NOT_YET = {
+    DATA: {"phi_c": "phi_c 16.5 deg (12 +- 4)",
+           "quasi_static": "servo rms 2.3 % at 1 MPa, rest relaxation 9.6 % after the CNL at 5 MPa"},
+    FILTERED: {"phi": "friction angle 32.5 deg (29 +- 3)", "phi_c": "phi_c 16.6 deg (12 +- 4)"},
+}
+CASES = [pytest.param(d, f, marks=pytest.mark.xfail(strict=True, reason=f"issue 9, open: {NOT_YET[d][f]}")
+                      if f in NOT_YET[d] else ())
+         for d in (DATA, FILTERED) for f in FIGURES]
 
 
 @pytest.mark.parametrize("folder,figure", CASES, ids=lambda v: v.name if hasattr(v, "name") else v)
