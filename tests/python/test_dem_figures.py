@@ -85,9 +85,10 @@ def test_not_a_data_folder(tmp_path):
 
 from test_dem_smoke import ROOT  # noqa: E402
 
-DATA = ROOT / "data" / "dem"   # issue 9's full run of the Table 1 deck (docs/dem.md)
-# the same deck and plan with the filtered servo, the held-load rest and the
-# 1 MPa legs at half the rate (docs/dem.md, "The whole plan with the filtered servo")
+DATA = ROOT / "data" / "dem"   # the tuned deck's full run (docs/dem.md, "The tuned full run")
+# issue 9's first full run of the Table 1 deck, and the same deck and plan with the
+# filtered servo, the held-load rest and the 1 MPa legs at half the rate (docs/dem.md)
+UNFILTERED = ROOT / "data" / "dem_unfiltered"
 FILTERED = ROOT / "data" / "dem_filtered"
 
 FIGURES = ["ctd_0.07", "ctd_0.21", "ctd_0.35", "ctd_0.58", "G_gamma0", "N_gamma0", "phi", "phi_c",
@@ -95,13 +96,14 @@ FIGURES = ["ctd_0.07", "ctd_0.21", "ctd_0.35", "ctd_0.58", "G_gamma0", "N_gamma0
 # per folder, the figures of issue 9's item 3 not met yet (strict xfail: they
 # fail the suite the day they pass, so the test moves with the data)
 NOT_YET = {
-    DATA: {"phi_c": "phi_c 16.5 deg (12 +- 4)",
+    DATA: {},
+    UNFILTERED: {"phi_c": "phi_c 16.5 deg (12 +- 4)",
            "quasi_static": "servo rms 2.3 % at 1 MPa, rest relaxation 9.6 % after the CNL at 5 MPa"},
     FILTERED: {"phi": "friction angle 32.5 deg (29 +- 3)", "phi_c": "phi_c 16.6 deg (12 +- 4)"},
 }
 CASES = [pytest.param(d, f, marks=pytest.mark.xfail(strict=True, reason=f"issue 9, open: {NOT_YET[d][f]}")
                       if f in NOT_YET[d] else ())
-         for d in (DATA, FILTERED) for f in FIGURES]
+         for d in NOT_YET for f in FIGURES]
 
 
 @pytest.mark.parametrize("folder,figure", CASES, ids=lambda v: v.name if hasattr(v, "name") else v)

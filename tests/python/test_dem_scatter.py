@@ -55,15 +55,15 @@ def test_check_against_prints_the_worst(tmp_path, capsys):
     assert "virgin CTD sigma at u = 0.07 mm (MPa)                           1      nan" in out
 
 
-def test_the_second_seed_differs_from_data_dem_by_more_than_the_validation_goal():
-    """data/dem_seed2 (the data/dem deck, seed 2, the validation legs): on the
+def test_the_second_seed_differs_from_the_first_by_more_than_the_validation_goal():
+    """data/dem_seed2 (data/dem_unfiltered's deck, seed 2, the validation legs): on the
     normal response the two samples differ by more than issue 11's goal for a
     relation's prediction (docs/calibration.md); tau and the virgin CTD agree
     far better."""
     from test_dem_smoke import ROOT
 
     rows = {(r["leg"], r["quantity"]): r["nrms"]
-            for r in scatter.leg_differences(ROOT / "data" / "dem", ROOT / "data" / "dem_seed2")}
+            for r in scatter.leg_differences(ROOT / "data" / "dem_unfiltered", ROOT / "data" / "dem_seed2")}
     assert len(rows) == 14
     assert rows[("cnl_sigma05", "u")] > 0.2 and rows[("cnl_sigma10", "u")] > 0.2
     assert rows[("cnl_sigma05", "tau")] < 0.1 and rows[("ctd_virgin_load", "sigma")] < 0.01

@@ -13,7 +13,7 @@ e = sigma_target - sigma (dem/leg_shear.in). Two stiffnesses matter:
   to the plate comes only after a wave has crossed it (time H/c,
   c = sqrt(M/rho_b)). With the preparation gains the loop seen by the gouge
   is an integral controller on a spring: a lightly damped oscillation (period
-  about 6400 steps at 1 MPa and 1900 steps at 20 MPa in the pre-fix data/dem,
+  about 6400 steps at 1 MPa and 1900 steps at 20 MPa in the pre-fix data/dem_unfiltered,
   damping ratio about 0.1-0.25), which every slip or compaction event
   excites.
 
