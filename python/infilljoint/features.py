@@ -33,7 +33,10 @@ PAPER_DEM_TOLERANCE = {
 PAPER_VIRGIN_CTD = ((0.0, 0.0),) + tuple(zip(PAPER_DEM["ctd_sigma_MPa"], PAPER_DEM["ctd_u_mm"]))
 """(sigma MPa, u mm) of the paper's DEM virgin CTD (caption of its Figure 5)."""
 
-UNSHEARED_TAU = 0.02    # |tau0| <= this x sigma: a state not sheared yet
+# |tau0| <= this x sigma: a state not sheared yet. A DEM sample closed along its
+# virgin CTD keeps a small residual tau (data/dem: 1.4-2.5 % of sigma at 1-20 MPa);
+# a sheared state carries tan(phi_c) sigma ~ 0.2 sigma or more
+UNSHEARED_TAU = 0.05
 VIRGIN_SIGMA0 = 0.05    # sigma0 <= this x the path's largest sigma: a virgin CTD starts near zero
 FRICTION_SIGMA_FLOOR = 0.05  # rows below this x the path's largest sigma are noise for tau/sigma
 
