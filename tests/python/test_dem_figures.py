@@ -98,7 +98,7 @@ FIGURES = ["ctd_0.07", "ctd_0.21", "ctd_0.35", "ctd_0.58", "G_gamma0", "N_gamma0
 NOT_YET = {
     DATA: {},
     UNFILTERED: {"phi_c": "phi_c 16.5 deg (12 +- 4)",
-           "quasi_static": "servo rms 2.3 % at 1 MPa, rest relaxation 9.6 % after the CNL at 5 MPa"},
+                 "quasi_static": "servo rms 2.3 % at 1 MPa, rest relaxation 9.6 % after the CNL at 5 MPa"},
     FILTERED: {"phi": "friction angle 32.5 deg (29 +- 3)", "phi_c": "phi_c 16.6 deg (12 +- 4)"},
 }
 CASES = [pytest.param(d, f, marks=pytest.mark.xfail(strict=True, reason=f"issue 9, open: {NOT_YET[d][f]}")

@@ -38,6 +38,8 @@ DEFAULT_SPACE = {
     "plate_factor": (1.2, 2.0),                   # plate layer thickness / largest diameter
 }
 TUNE_BRANCHES = ("cnd_sigma05", "cnl_sigma05")
+#: shear of the tuning paths: the full runs' CNL at 5 MPa peaks at 2.0-2.7 mm, and
+#: paths to 1 mm read the friction angle 4-6 deg low (26.4-26.6 deg there)
 TUNE_GAMMA_MAX_MM = 3.5
 #: a one-at-a-time change enters the combination only if it lowers the score
 #: by more than this (eta_r 1 -> 0.3, which leaves the response unchanged,
@@ -47,8 +49,6 @@ SCORE_NOISE = 0.5
 
 def tune_config(particles=None, **overrides) -> Config:
     """The small-sample settings of a tuning run, with micro-parameter overrides."""
-    # gamma_max: the peak tau/sigma of the full runs' CNL at 5 MPa comes at 2.0-2.7 mm;
-    # paths to 1 mm read the friction angle 4-6 deg low (26.4-26.6 deg there)
     cfg = Config.smoke_config(sigma0_list=(5.0,), ctd_max=20.0, gamma_max=TUNE_GAMMA_MAX_MM,
                               cnl_stops=(), cns_K=(), rate_check_gamma=0.3)
     if particles:
