@@ -55,6 +55,27 @@ def test_check_against_prints_the_worst(tmp_path, capsys):
     assert "virgin CTD sigma at u = 0.07 mm (MPa)                           1      nan" in out
 
 
+def test_the_rate_check_noise_and_the_second_folder_on_its_range(tmp_path, capsys):
+    a = _folder(tmp_path / "a", np.linspace(0.0, 5.0, 501))
+    g = np.linspace(0.0, 2.0, 101)   # the half-rate repeat, to 2 mm, u 0.01 mm higher
+    np.savetxt(a / "ratecheck_cnl_sigma05_halfrate.csv",
+               np.column_stack([g, 0.31 - 0.1 * g, 1.0 + 0.5 * g, 0 * g + 5.0]), delimiter=",",
+               header="gamma_mm,u_mm,tau_MPa,sigma_MPa", comments="", fmt="%.12g")
+    b = _folder(tmp_path / "b", np.linspace(0.0, 5.0, 251), du=0.03)
+    rc = scatter.rate_check_noise(a, b)
+    assert rc["leg"] == "cnl_sigma05" and rc["gamma_max_mm"] == pytest.approx(2.0)
+    # on 0..2 mm the range of u is 0.2 mm: 0.01 / 0.2 and 0.03 / 0.2 (B's whole leg: 0.03 / 0.5)
+    assert rc["noise"]["u"] == pytest.approx(0.05, rel=1e-9)
+    assert rc["b"]["u"] == pytest.approx(0.15, rel=1e-9)
+    assert rc["noise"]["tau"] == pytest.approx(0.0, abs=1e-9)
+    assert scatter.rate_check_noise(b) is None      # no rate check in B
+    assert dem_main(["check", str(a), "--against", str(b)]) == 0
+    out = capsys.readouterr().out
+    assert "worst: 0.0600 (cnl_sigma05, u)" in out
+    assert "(cnl_sigma05 at half rate against full rate, gamma <= 2.00 mm): tau 0.0000, u 0.0500" in out
+    assert "cnl_sigma05 on the same range: tau 0.0000, u 0.1500" in out
+
+
 def test_the_second_seed_differs_from_the_first_by_more_than_the_validation_goal():
     """data/dem_seed2 (data/dem_unfiltered's deck, seed 2, the validation legs): on the
     normal response the two samples differ by more than issue 11's goal for a

@@ -63,7 +63,8 @@ def main(argv=None) -> int:
     k.add_argument("dirs", nargs="*", metavar="DIR")
     k.add_argument("--against", default=None, metavar="DIR2",
                    help="also each leg of DIR2 against the same leg of DIR (the validation "
-                        "measure: between two seeds, the DEM's own scatter)")
+                        "measure: between two seeds, the DEM's own scatter), and DIR's "
+                        "rate-check noise in the same measure")
     t = sub.add_parser("tune", help="micro-parameter study and micro-calibration on small "
                                     "samples (writes OUT/tune.json and OUT/tune.md)")
     t.add_argument("--target", default="paper", help="figures to fit (paper: the paper's DEM)")
