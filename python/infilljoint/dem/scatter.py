@@ -2,8 +2,8 @@
 
 The measure is the validation measure (RMS of the difference over the leg /
 range of A's quantity, `data.normalized_rms`) with B's leg in place of a
-relation's prediction, on the rows of A inside B's range of the control
-variable. Between two samples of the same deck (another seed) it is the
+relation's prediction (from A's start: B's control moved to start where A's
+does), on the rows of A inside B's range of the control variable. Between two samples of the same deck (another seed) it is the
 DEM's own scatter: a relation calibrated on one sample cannot be expected to
 predict the other one closer than that. Between two runs of one sample (an
 MPI run against a serial one) the reference is the run's own rate check, the
@@ -19,10 +19,11 @@ import numpy as np
 from ..data import PathData, load_dataset, load_path, normalized_rms
 
 
-def _on_control(b: PathData, c: np.ndarray) -> dict:
-    """B's quantities interpolated at the control values c (B's control sorted)."""
+def _on_control(b: PathData, c: np.ndarray, shift: float = 0.0) -> dict:
+    """B's quantities interpolated at the control values c, B's control moved by
+    `shift` (B's control sorted)."""
     order = np.argsort(b.control, kind="stable")
-    x = b.control[order]
+    x = b.control[order] + shift
     return {q: np.interp(c, x, getattr(b, q)[order]) for q in ("gamma", "u", "tau", "sigma")}
 
 
@@ -37,12 +38,15 @@ def _pair(leg: str, pa: PathData, pb: PathData, hi: float | None = None) -> list
     rows inside B's control range (and below `hi`); [] if fewer than 3 rows."""
     if pa.kind != pb.kind:
         raise ValueError(f"{leg}: a {pa.kind} leg in the first folder but a {pb.kind} leg in the second")
-    top = float(pb.control.max()) if hi is None else min(float(pb.control.max()), hi)
-    sub = _within(pa, float(pb.control.min()), top)
+    # B's leg from A's start, as a relation's prediction is: a leg that starts where
+    # an earlier one ended (a CTD after a shear) is read on the same control increments
+    shift = float(pa.control[0] - pb.control[0])
+    top = float(pb.control.max()) + shift
+    sub = _within(pa, float(pb.control.min()) + shift, top if hi is None else min(top, hi))
     if len(sub) < 3:
         return []
     return [{"leg": Path(leg).stem, "kind": pa.kind, "quantity": q, "nrms": v, "rows": len(sub)}
-            for q, v in normalized_rms(sub, _on_control(pb, sub.control)).items()
+            for q, v in normalized_rms(sub, _on_control(pb, sub.control, shift)).items()
             # tau on a CTD leg is noise around zero: its range is no scale
             if not (pa.kind == "CTD" and q == "tau")]
 
