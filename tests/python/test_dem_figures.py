@@ -90,6 +90,8 @@ DATA = ROOT / "data" / "dem"   # the tuned deck's full run (docs/dem.md, "The tu
 # filtered servo, the held-load rest and the 1 MPa legs at half the rate (docs/dem.md)
 UNFILTERED = ROOT / "data" / "dem_unfiltered"
 FILTERED = ROOT / "data" / "dem_filtered"
+# data/dem's plan loaded with `--np 2` (MPI) from data/dem's serially prepared sample
+MPI = ROOT / "data" / "dem_mpi"
 
 FIGURES = ["ctd_0.07", "ctd_0.21", "ctd_0.35", "ctd_0.58", "G_gamma0", "N_gamma0", "phi", "phi_c",
            "quasi_static"]
@@ -97,6 +99,7 @@ FIGURES = ["ctd_0.07", "ctd_0.21", "ctd_0.35", "ctd_0.58", "G_gamma0", "N_gamma0
 # fail the suite the day they pass, so the test moves with the data)
 NOT_YET = {
     DATA: {},
+    MPI: {},
     UNFILTERED: {"phi_c": "phi_c 16.5 deg (12 +- 4)",
                  "quasi_static": "servo rms 2.3 % at 1 MPa, rest relaxation 9.6 % after the CNL at 5 MPa"},
     FILTERED: {"phi": "friction angle 32.5 deg (29 +- 3)", "phi_c": "phi_c 16.6 deg (12 +- 4)"},
@@ -119,3 +122,19 @@ def test_committed_dem_meets_the_papers_figure(folder, figure):
     else:
         m = figures.misfits(f)
         assert abs(m[figure]) <= 1.0, (figure, m[figure])
+
+
+def test_the_mpi_run_loads_the_serial_sample_and_keeps_its_angles():
+    """data/dem_mpi starts from data/dem's prepared sample (the same virgin
+    state to the last digit) and differs from it only by the loading under
+    MPI: its friction and characteristic angles stay within the serial run's
+    rate-check noise expressed as an angle (largest abs(dtau)/sigma0 of the
+    half-rate CNL, d phi = d(tau/sigma) cos^2 phi)."""
+    serial, mpi = (json.loads((d / "metadata.json").read_text()) for d in (DATA, MPI))
+    assert mpi["mpi_processes"] == 2 and serial["mpi_processes"] == 1
+    assert mpi["sample"]["virgin_state"] == serial["sample"]["virgin_state"]
+    fs, fm = figures.macro_figures(DATA), figures.macro_figures(MPI)
+    dtau = serial["quasi_static"]["rate_halving"]["max_dtau_over_sigma0"]
+    for angle in ("phi_deg", "phi_c_deg"):
+        noise = math.degrees(dtau * math.cos(math.radians(fs[angle])) ** 2)
+        assert abs(fm[angle] - fs[angle]) <= noise, (angle, fs[angle], fm[angle], noise)

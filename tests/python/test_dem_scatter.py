@@ -38,6 +38,24 @@ def test_an_offset_in_u_is_its_share_of_the_range(tmp_path):
     assert rows["tau"]["nrms"] == pytest.approx(0.0, abs=1e-9)    # the CSV rounding (12 digits)
 
 
+def test_a_leg_that_starts_elsewhere_is_read_from_the_first_folders_start(tmp_path):
+    """A CTD unloading after a shear starts where the shear ended; the same curve
+    0.02 mm further along (another run's start) is no difference in the measure."""
+    for name, u0 in (("a", 0.30), ("b", 0.32)):
+        d = tmp_path / name
+        d.mkdir()
+        u = np.linspace(u0, u0 - 0.2, 201)
+        A = np.column_stack([0 * u + 2.0, u, 0 * u, 1.0 + 20.0 * (u - u0 + 0.2)])
+        np.savetxt(d / "ctd_after_x_unload.csv", A, delimiter=",",
+                   header="gamma_mm,u_mm,tau_MPa,sigma_MPa", comments="", fmt="%.12g")
+        (d / "index.json").write_text(json.dumps([{"file": "ctd_after_x_unload.csv", "kind": "CTD",
+                                                   "sigma0_MPa": 5.0, "gamma0_mm": 2.0}]))
+    (row,) = scatter.leg_differences(tmp_path / "a", tmp_path / "b")
+    assert row["quantity"] == "sigma" and row["rows"] == 201
+    # at the same absolute u the two would differ by 20 x 0.02 = 0.4 MPa, 0.1 of the range
+    assert row["nrms"] == pytest.approx(0.0, abs=1e-9)
+
+
 def test_kind_mismatch_is_refused(tmp_path):
     a = _folder(tmp_path / "a", np.linspace(0.0, 5.0, 51))
     b = _folder(tmp_path / "b", np.linspace(0.0, 5.0, 51), kind="CND")
@@ -88,3 +106,33 @@ def test_the_second_seed_differs_from_the_first_by_more_than_the_validation_goal
     assert len(rows) == 14
     assert rows[("cnl_sigma05", "u")] > 0.2 and rows[("cnl_sigma10", "u")] > 0.2
     assert rows[("cnl_sigma05", "tau")] < 0.1 and rows[("ctd_virgin_load", "sigma")] < 0.01
+
+
+def _mpi_against_serial():
+    from test_dem_smoke import ROOT
+
+    data = ROOT / "data"
+    return (scatter.rate_check_noise(data / "dem", data / "dem_mpi"),
+            scatter.rate_check_noise(data / "dem_unfiltered", data / "dem_seed2"))
+
+
+@pytest.mark.parametrize("q", ["tau", "u"])
+def test_the_mpi_run_differs_from_the_serial_one_less_than_two_samples(q):
+    """data/dem_mpi (data/dem's sample, loaded with --np 2) against data/dem on
+    the 5 MPa CNL over the rate check's range: closer than two samples of one
+    deck are (data/dem_unfiltered against data/dem_seed2, the same measure)."""
+    rc, seeds = _mpi_against_serial()
+    assert rc["b"][q] < seeds["b"][q], (q, rc, seeds)
+
+
+@pytest.mark.parametrize("q", [
+    "tau",
+    pytest.param("u", marks=pytest.mark.xfail(strict=True, reason=(
+        "issue 9: on u the MPI loading differs from the serial one by 0.049 of the range, "
+        "2.3x the serial run's rate-check noise (0.021); docs/dem.md, 'The whole plan under MPI'")))])
+def test_the_mpi_run_differs_from_the_serial_one_by_the_rate_check_noise(q):
+    """The same comparison within twice the serial run's own rate-check noise
+    in the same measure (the noise is one draw of a random difference: the
+    factor leaves room for its scatter)."""
+    rc, _ = _mpi_against_serial()
+    assert rc["b"][q] <= 2.0 * rc["noise"][q], (q, rc)
