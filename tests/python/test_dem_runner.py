@@ -227,6 +227,26 @@ def test_resume_keeps_finished_branches_with_the_same_driver(fake, tmp_path, cap
     assert "reusing the finished branch" in capsys.readouterr().out
 
 
+def test_metadata_records_how_the_sample_was_prepared(fake, tmp_path):
+    """A sample compacted under MPI is another sample: metadata.json says whether
+    the run prepared its sample or reused one, and with how many processes it
+    was prepared (None for a sample recorded before the count was)."""
+    out = tmp_path / "out"
+
+    def preparation():
+        return json.loads((out / "metadata.json").read_text())["preparation"]
+
+    assert _run(["--keep-work"], out) == 0
+    assert preparation() == {"reused": False, "mpi_processes": 1}
+    assert _run(["--resume", "--keep-work"], out) == 0
+    assert preparation() == {"reused": True, "mpi_processes": 1}
+    record = out / "work" / "sample.json"
+    record.write_text(json.dumps({k: v for k, v in json.loads(record.read_text()).items()
+                                  if k != "mpi_processes"}))
+    assert _run(["--resume", "--keep-work"], out) == 0
+    assert preparation() == {"reused": True, "mpi_processes": None}
+
+
 def test_resume_follows_the_deck_contents_not_its_path(fake, tmp_path, monkeypatch):
     """A run resumed from another checkout (the same deck files elsewhere)
     reuses its branches; a changed deck file re-runs every branch."""

@@ -70,6 +70,14 @@ def _stored_settings(work: Path, out: Path, whole_run: bool):
     return None
 
 
+def _prepared_with(work: Path):
+    """The MPI process count the sample in work/ was prepared with (None: not recorded)."""
+    try:
+        return json.loads((work / SAMPLE_RECORD).read_text()).get("mpi_processes")
+    except (OSError, ValueError):
+        return None
+
+
 def preflight(cfg: Config, out: Path, np_procs: int, jobs: int, resume: bool, only, force: bool):
     """Every refusal of `dem run`, before anything is written or started."""
     if jobs < 1:
@@ -167,9 +175,11 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
     print("phase 1/3: sample preparation (compaction, friction, release, plates)",
           flush=True)
     t_prep = 0.0
+    reused = False
     for drv, label in ((prep, "prepare"), (plates, "plates")):
         if label == "prepare" and resume and (work / "released.restart").exists():
             print("[prepare] reusing released.restart", flush=True)
+            reused = True
             scr = work / "prepare_driver.screen"
             if scr.exists() and (work / "props.in").exists():
                 # wall time of the earlier run, from file times
@@ -185,8 +195,10 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
             except OSError:
                 pass
             continue
-        if label == "prepare":  # a new sample: record what it is made with (checked by --resume)
-            (work / SAMPLE_RECORD).write_text(json.dumps(cfg.sample_settings(), indent=1))
+        if label == "prepare":  # a new sample: record what it is made with (checked by --resume;
+            # the process count is not checked: it changes the sample, not what may load it)
+            (work / SAMPLE_RECORD).write_text(json.dumps(dict(cfg.sample_settings(),
+                                                              mpi_processes=np_procs), indent=1))
         t_prep += wait(run_liggghts(exe, drv, work, np_procs, label, quiet=quiet))
     # the gouge's density for its impedance: the solid fraction of the released
     # cell (checked here, before the long legs, when the loading gains need it)
@@ -253,6 +265,8 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
         "generator": "infilljoint.dem (python -m infilljoint.dem run)",
         "liggghts_version": version, "liggghts_executable": exe,
         "mpi_processes": np_procs, "parallel_branches": jobs,
+        # a sample prepared under MPI is another sample: how this one was made
+        "preparation": {"reused": reused, "mpi_processes": _prepared_with(work)},
         "host": platform.node(), "python": platform.python_version(),
         "wall_time_s": wall, "wall_time_prepare_s": t_prep,
         "wall_time_branches_s": times,
