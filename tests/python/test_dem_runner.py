@@ -227,7 +227,8 @@ def test_resume_keeps_finished_branches_with_the_same_driver(fake, tmp_path, cap
     assert "reusing the finished branch" in capsys.readouterr().out
 
 
-def test_metadata_records_how_the_sample_was_prepared(fake, tmp_path):
+@pytest.mark.usefixtures("fake")
+def test_metadata_records_how_the_sample_was_prepared(tmp_path):
     """A sample compacted under MPI is another sample: metadata.json says whether
     the run prepared its sample or reused one, and with how many processes it
     was prepared (None for a sample recorded before the count was)."""
