@@ -113,14 +113,14 @@ def _mpi_against_serial():
 
     data = ROOT / "data"
     return (scatter.rate_check_noise(data / "dem", data / "dem_mpi"),
-            scatter.rate_check_noise(data / "dem_unfiltered", data / "dem_seed2"))
+            scatter.rate_check_noise(data / "dem", data / "dem_seed2_tuned"))
 
 
 @pytest.mark.parametrize("q", ["tau", "u"])
 def test_the_mpi_run_differs_from_the_serial_one_less_than_two_samples(q):
     """data/dem_mpi (data/dem's sample, loaded with --np 2) against data/dem on
-    the 5 MPa CNL over the rate check's range: closer than two samples of one
-    deck are (data/dem_unfiltered against data/dem_seed2, the same measure)."""
+    the 5 MPa CNL over the rate check's range: closer than two samples of the
+    deck are (data/dem against data/dem_seed2_tuned, seed 2, the same measure)."""
     rc, seeds = _mpi_against_serial()
     assert rc["b"][q] < seeds["b"][q], (q, rc, seeds)
 
