@@ -6,10 +6,10 @@ relation's prediction (from A's start: B's control moved to start where A's
 does), on the rows of A inside B's range of the control variable. Between two
 samples of the same deck (another seed) it is the DEM's own scatter: a
 relation calibrated on one sample cannot be expected to predict the other one
-closer than that. Between two runs of one sample (an
-MPI run against a serial one) the reference is the run's own rate check, the
-half-rate CNL against the full-rate one in the same measure
-(`rate_check_noise`). No compiled core."""
+closer than that. Between two runs of one sample (an MPI run against a
+serial one) the reference is the run's own rate check, the half-rate CNL
+against the full-rate one in the same measure (`rate_check_noise`). No
+compiled core."""
 
 from __future__ import annotations
 
