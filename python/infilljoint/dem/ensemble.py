@@ -42,6 +42,7 @@ import numpy as np
 from ..data import REVERSAL_PREFIX, load_path
 from ..outputs import Refusal, check_folder, write_text
 from ..paths import read_path
+from ..signals import Stopped, stop_on_signals
 from .collect import CSV_HEADER
 from .config import SETTINGS_FILE, Config, derived, read_settings, settings_text
 from .plan import build_plan
@@ -275,41 +276,10 @@ def _client(scheduler: str | None, workers: int):
         cluster.close()
 
 
-class Interrupted(Exception):
-    """The ensemble got SIGINT, SIGTERM or SIGHUP (exit 128 + N)."""
-
-    def __init__(self, signum: int):
-        super().__init__(f"signal {signum}")
-        self.code = 128 + signum
-
-
-@contextlib.contextmanager
-def _signals_raise():
-    """Within: INT, TERM and HUP raise Interrupted in the main thread."""
-    if sys.platform.startswith("win") or not _in_main_thread():
-        yield
-        return
-
-    def on_signal(signum, _frame):
-        raise Interrupted(signum)
-
-    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
-    try:
-        yield
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
-
-
-def _in_main_thread() -> bool:
-    import threading
-    return threading.current_thread() is threading.main_thread()
-
-
 def run_seeds(client, out: Path, todo: list, np_procs: int, jobs: int, results: dict) -> None:
     """Submits one task per seed in todo and waits, with a progress line per
     finished seed and, every PROGRESS_S, one for the running ones; results[seed]
-    gets each task's dict. On Interrupted the stop event ends every seed run."""
+    gets each task's dict. On Stopped (a signal) the stop event ends every seed run."""
     from distributed import Event, wait
     stop = f"infilljoint-ensemble-stop-{uuid.uuid4().hex}"
     event = Event(stop, client=client)
@@ -452,15 +422,16 @@ def ensemble(seeds_text: str, out, scheduler=None, np_procs=1, jobs=1, workers=N
     todo = [s for s in seeds if s not in results]
     code = 0
     try:
-        with _signals_raise():
+        with stop_on_signals():
             if todo:
                 where = scheduler or f"a LocalCluster of {workers} worker(s)"
                 print(f"[ensemble] seeds {', '.join(map(str, todo))} on {where}; np {np_procs}, jobs {jobs}",
                       flush=True)
                 with _client(scheduler, workers) as client:
                     run_seeds(client, out, todo, np_procs, jobs, results)
-    except Interrupted as e:
-        print(f"[ensemble] interrupted ({e}): the seed runs were ended; the same command resumes", file=sys.stderr)
+    except Stopped as e:
+        print(f"[ensemble] interrupted ({e.name}): the seed runs were ended; the same command resumes",
+              file=sys.stderr)
         code = e.code
     ok = [s for s in seeds if results.get(s, {}).get("rc") == 0 and seed_finished(out / f"seed{s}",
                                                                                     replace(cfg, seed=s))]
