@@ -52,6 +52,7 @@ from .identifiability import (DETERMINED_BY, NO_FRICTION_PATH, bound_warnings, i
                               undetermined_at_start)
 from .startvalues import PHI_CAP_DECADES, extension_guess, initial_guess
 from .replay import replay
+from .spread import row_weights, weighted
 
 TABLE2 = dict(_core.Parameters().to_dict())
 #: parameters fitted by default (Table 2 without sigma_ref: sigma_ref only
@@ -518,6 +519,8 @@ class _Residuals:
             self.weight[p.name] = w
         self.scales = {p.name: _scales(p) for p in fit_paths}
         self.outputs = {p.name: (tuple(cnl_outputs) if p.kind == "CNL" else p.outputs) for p in fit_paths}
+        # an ensemble's mean leg: its rows weighted by the seed spread (spread.row_weights)
+        self.row_weights = {p.name: row_weights(p, self.outputs[p.name]) for p in fit_paths}
 
     def unpack(self, x):
         """The parameter dict of x."""
@@ -526,7 +529,8 @@ class _Residuals:
         return d
 
     def path(self, p: PathData, pred) -> list:
-        return residuals(p, pred, self.scales[p.name], self.outputs[p.name], self.weight[p.name])
+        r = residuals(p, pred, self.scales[p.name], self.outputs[p.name], self.weight[p.name])
+        return r if pred is None else weighted(r, self.row_weights[p.name])   # PENALTY unweighted
 
     def __call__(self, x):
         d = self.unpack(x)

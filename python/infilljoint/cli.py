@@ -131,6 +131,7 @@ def cmd_calibrate(a) -> int:
     from . import export, figures
     from .calibration import calibrate
     from .prediction import replays
+    from .spread import SPREAD_FLOOR
 
     out = Path(a.out)
     check_apart({"--out": out, "--export-3dec": a.export_3dec, "--export-json": a.export_json},
@@ -149,6 +150,10 @@ def cmd_calibrate(a) -> int:
     for p in ds.legs:
         if p.weight != 1.0:
             print(f"  {Path(p.name).name}: weight {p.weight:g}")
+    spread = [p for p in ds.legs if p.spread is not None]
+    if spread:
+        print(f"  {len(spread)} of {len(ds.legs)} legs are seed means: their rows weighted by the seed spread "
+              f"(1/max(std, {SPREAD_FLOOR:g} x the leg's RMS std), RMS 1 per leg and quantity)")
     for line in ds.notes:
         print(f"  {line}")
     fit = calibrate(data=ds, free=_names(a.free), hold=a.hold, fix_constants=not a.free_constants,
@@ -194,7 +199,9 @@ def cmd_validate(a) -> int:
     out = Path(a.out)
     data = Path(a.data_dir or (out / "synthetic_data" if a.synthetic else "data/dem"))
     check_apart({"--out": out, "--synthetic DATA_DIR": data if a.synthetic else None},
-                {"DATA_DIR": None if a.synthetic and not _user_data(data) else data})
+                {"DATA_DIR": None if a.synthetic and not _user_data(data) else data, "--spread-with": a.spread_with})
+    if a.spread_with:
+        require_input(a.spread_with, "--spread-with", folder=True)
     cc = _sigmas("--cnl-calibration", a.cnl_calibration)
     check_new(validation.output_files(out, not a.no_figures), a.force)
     if a.synthetic:
@@ -208,7 +215,8 @@ def cmd_validate(a) -> int:
         require_input(data, "DATA_DIR", folder=True)
     s = validation.run_validation(data, out, cnl_calibration=cc, extended=a.extended, free=_names(a.free),
                                   hold=a.hold, fix_constants=not a.free_constants, tol=a.tol,
-                                  max_points=a.max_points, figures=not a.no_figures, log=print)
+                                  max_points=a.max_points, figures=not a.no_figures, log=print,
+                                  spread_with=a.spread_with)
     print(s.get("report_extended") or s["report"])
     print()
     print("validation, normalised RMS per leg and quantity (no fitting):")
@@ -349,6 +357,10 @@ def _parser():
     pv.add_argument("--no-figures", action="store_true")
     pv.add_argument("--synthetic", action="store_true",
                     help="first write a synthetic data folder (the relation plus noise) and validate on it")
+    pv.add_argument("--spread-with", default=None, metavar="DIR2",
+                    help="another seed's folder of the same deck: each validation leg's seed spread (DIR2's leg "
+                         "against DATA_DIR's, as dem check --against) beside the errors, and the band between the "
+                         "two in the figures (an ensemble folder carries its spread itself)")
     pi = sub.add_parser("import", help="lab exports -> contract-layout legs + index.json", description=cmd_import.__doc__)
     pi.add_argument("files", nargs="+", help="lab files (CSV/TXT: description lines, a header, rows)")
     pi.add_argument("--out", required=True, help="folder for the legs and index.json")

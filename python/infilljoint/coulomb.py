@@ -128,11 +128,13 @@ def fit_coulomb(paths, *, max_points: int = 60, cnl_outputs=("tau", "u"), sigma_
     from scipy.optimize import least_squares
 
     from .calibration import _scales, residuals
+    from .spread import row_weights, weighted
 
     fit_paths = [p.subsample(max_points) for p in paths]
     c0 = initial_coulomb(fit_paths, sigma_ref)
     outs = {p.name: (tuple(cnl_outputs) if p.kind == "CNL" else p.outputs) for p in fit_paths}
     scales = {p.name: _scales(p) for p in fit_paths}
+    wts = {p.name: row_weights(p, outs[p.name]) for p in fit_paths}   # an ensemble's seed spread
     lo = np.array([c0.kn0 / 30, 0.0, c0.ks / 30, 5.0, 0.0])
     hi = np.array([c0.kn0 * 30, 0.95, c0.ks * 30, 60.0, 45.0])
     x0 = np.clip(np.array([getattr(c0, k) for k in NAMES]), lo + 1e-6, hi - 1e-6)
@@ -142,8 +144,9 @@ def fit_coulomb(paths, *, max_points: int = 60, cnl_outputs=("tau", "u"), sigma_
 
     def fun(x):
         c = make(x)
-        return np.concatenate([r for p in fit_paths
-                               for r in residuals(p, replay_coulomb(c, p), scales[p.name], outs[p.name])])
+        return np.concatenate([r for p in fit_paths for r in
+                               weighted(residuals(p, replay_coulomb(c, p), scales[p.name], outs[p.name]),
+                                        wts[p.name])])
 
     sol = least_squares(fun, x0, bounds=(lo, hi), x_scale=np.maximum(np.abs(x0), 1e-2), diff_step=1e-4,
                         method="trf", xtol=1e-8, ftol=1e-8, gtol=1e-8, max_nfev=30 * (len(NAMES) + 1))

@@ -12,7 +12,7 @@ import numpy as np
 
 from .kinds import linear_stiffness
 from .outputs import Refusal, is_number
-from .paths import HEADER, read_path
+from .paths import HEADER, read_path, read_std
 
 KINDS = ("CTD", "CND", "CNL", "CNS")
 MIN_POINTS = 3
@@ -22,6 +22,44 @@ CHECK_PREFIXES = ("ratecheck",)
 #: legs whose control goes back (shear reversal, `dem run`'s reversal_* files): validation
 #: data for a reversal the relation's readers do not model; one leg per file stays the rule
 REVERSAL_PREFIX = "reversal"
+
+
+@dataclass
+class SeedSpread:
+    """The scatter of the DEM samples about one leg, row by row.
+
+    Parameters
+    ----------
+    std : dict or None
+        Quantity (gamma, u, tau, sigma) -> the seeds' sample standard
+        deviation at each row (an ensemble's ``*_std`` columns); None when
+        the spread is known as a band only (two samples).
+    band : dict
+        Quantity -> (low, high) arrays per row, drawn behind the curves
+        (NaN where not known).
+    label : str
+        What the band is, for the figures' legend.
+
+    Examples
+    --------
+    >>> s = SeedSpread.of_std({"tau": np.array([0.0, 0.1])}, {"tau": np.array([1.0, 2.0])}, "mean +- 1 std")
+    >>> s.band["tau"][0]          # the low edge
+    array([1. , 1.9])
+    """
+
+    std: dict | None
+    band: dict
+    label: str
+
+    @classmethod
+    def of_std(cls, std: dict, mean: dict, label: str) -> "SeedSpread":
+        """The spread of an ensemble leg: its std, the band mean +- 1 std."""
+        return cls(std, {q: (mean[q] - s, mean[q] + s) for q, s in std.items()}, label)
+
+    def take(self, idx) -> "SeedSpread":
+        """The same rows as PathData.subsample keeps."""
+        return SeedSpread(None if self.std is None else {q: v[idx] for q, v in self.std.items()},
+                          {q: (lo[idx], hi[idx]) for q, (lo, hi) in self.band.items()}, self.label)
 
 
 @dataclass
@@ -42,6 +80,9 @@ class PathData:
     parent: tuple | None = None
     #: factor on this leg's residuals in a calibration (index.json "weight", default 1)
     weight: float = 1.0
+    #: the seeds' scatter about this leg (an ensemble's mean leg, or set by
+    #: `validate --spread-with`); None for a single sample
+    spread: SeedSpread | None = None
 
     @property
     def control(self) -> np.ndarray:
@@ -73,7 +114,8 @@ class PathData:
             sel = np.unique(np.concatenate(([0], order[pos], [len(idx) - 1])))
             idx = idx[sel]
         return PathData(self.name, self.kind, self.gamma[idx], self.u[idx], self.tau[idx],
-                        self.sigma[idx], self.stiffness, self.info, self.parent, self.weight)
+                        self.sigma[idx], self.stiffness, self.info, self.parent, self.weight,
+                        None if self.spread is None else self.spread.take(idx))
 
 
 def _as_arrays(src, name: str) -> dict:
@@ -165,6 +207,10 @@ def load_path(src, kind: str, name: str | None = None, stiffness: float | None =
     if kind == "CNS" and not (p.stiffness >= 0.0 and math.isfinite(p.stiffness)):
         raise ValueError(f"{name}: CNS needs a normal stiffness K >= 0, got {p.stiffness}")
     _check_normal_sign(p)
+    if isinstance(src, PathData):
+        p.spread = src.spread
+    elif isinstance(src, (str, Path)) and (std := read_std(src)) is not None:
+        p.spread = SeedSpread.of_std(std, {q: getattr(p, q) for q in std}, "seed mean +- 1 std")
     if p.sigma.max() <= 0.0 and p.sigma.min() < 0.0:
         raise Refusal(f"{name}: sigma: negative on every row (largest {p.sigma.max():g}); compression is "
                       "positive in this layout (the paper's signs)")

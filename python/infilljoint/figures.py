@@ -16,6 +16,8 @@ from .outputs import atomic_output
 
 #: one line style per model, in every figure
 STYLE = {"data": "-", "fitted relation": ":", "paper's relation": "-.", "Coulomb-slip joint": "--"}
+#: opacity of the seed band (an ensemble's mean +- 1 std) behind a leg's data line
+BAND_ALPHA = 0.2
 #: the panels (x, y) of each kind of leg
 PANELS = {
     "CND": (("gamma", "tau"), ("gamma", "sigma"), ("sigma", "tau")),
@@ -66,6 +68,7 @@ def draw_kind(kind: str, entries: list, parameters, path, title: str) -> str | N
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
 
     from . import _core
 
@@ -80,6 +83,7 @@ def draw_kind(kind: str, entries: list, parameters, path, title: str) -> str | N
         c = colors[i % len(colors)]
         ps = e["data"]
         for ax, (x, y) in zip(axes, panels):
+            _seed_band(ax, ps, x, y, c)
             ax.plot(getattr(ps, x), getattr(ps, y), STYLE["data"], color=c, lw=1.3,
                     label=e["label"] if ax is axes[0] else None)
             for m, pr in e.get("preds", {}).items():
@@ -96,7 +100,10 @@ def draw_kind(kind: str, entries: list, parameters, path, title: str) -> str | N
             ax.plot(s, t, "k-", lw=0.7, alpha=0.6, label="friction line of the fit")
             ax.legend(fontsize=7, loc="lower right")
     handles = [Line2D([], [], color="k", ls=STYLE[m], lw=1.3) for m in ["data"] + models]
-    axes[0].legend(handles, ["data"] + models, fontsize=7, loc="best", title="line style")
+    bands = sorted({e["data"].spread.label for e in entries if getattr(e["data"], "spread", None) is not None})
+    handles += [Patch(color="k", alpha=BAND_ALPHA, lw=0) for _ in bands]
+    axes[0].legend(handles, ["data"] + models + [f"seed band: {b}" for b in bands], fontsize=7, loc="best",
+                   title="line style")
     h, lab = axes[0].get_legend_handles_labels()  # the data lines, one per leg
     legs = [(hh, ll) for hh, ll in zip(h, lab) if ll in {e["label"] for e in entries}]
     fig.legend([hh for hh, _ in legs], [ll for _, ll in legs], loc="lower center", ncol=ncol, fontsize=7,
@@ -108,6 +115,16 @@ def draw_kind(kind: str, entries: list, parameters, path, title: str) -> str | N
         fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return str(path)
+
+
+def _seed_band(ax, p, x: str, y: str, color) -> None:
+    """The seeds' band of quantity y (p.spread) behind the leg's curve, on a
+    panel whose x is the leg's control (gamma, or u for a CTD): there every
+    row's band is at the row's own x."""
+    if getattr(p, "spread", None) is None or y not in p.spread.band or x != ("u" if p.kind == "CTD" else "gamma"):
+        return
+    lo, hi = p.spread.band[y]
+    ax.fill_between(getattr(p, x), lo, hi, color=color, alpha=BAND_ALPHA, lw=0, zorder=0)
 
 
 def leg_colors(n: int) -> list:

@@ -15,6 +15,8 @@ if TYPE_CHECKING:
     from . import _core
 
 HEADER = ("gamma_mm", "u_mm", "tau_MPa", "sigma_MPa")
+#: an ensemble's columns beside the means (`dem ensemble`): the seeds' sample standard deviation
+STD_SUFFIX = "_std"
 #: rows per leg a drive may ask for: 1e5 rows are 3.2 MB per leg in memory and
 #: about 5 MB of CSV; more is a typo (1e8 rows took 4.8 GB and minutes, then failed)
 MAX_POINTS = 100_000
@@ -188,3 +190,56 @@ def read_path(path) -> dict:
         raise ValueError(f"{path}: need at least 2 data rows, got {len(data)}")
     a = np.array(data)
     return {"gamma": a[:, 0], "u": a[:, 1], "tau": a[:, 2], "sigma": a[:, 3]}
+
+
+def read_std(path) -> dict | None:
+    """The seed spread columns of a path file: ``gamma_mm_std, u_mm_std,
+    tau_MPa_std, sigma_MPa_std`` (an ensemble's sample standard deviation of
+    the seeds beside each mean column), or None for a file without them.
+
+    Parameters
+    ----------
+    path : str or Path
+        A path file in the contract layout (read_path reads its means).
+
+    Returns
+    -------
+    dict or None
+        numpy arrays keyed gamma, u, tau, sigma (the units of their columns),
+        one value per data row.
+
+    Raises
+    ------
+    ValueError
+        Some of the four columns only, or a value that is not a finite
+        number >= 0, naming the file, the column and the line.
+
+    Examples
+    --------
+    >>> read_std("ens/cnl_sigma05.csv")["tau"][:3]   # doctest: +SKIP
+    array([0.    , 0.0121, 0.0154])
+    """
+    path = Path(path)
+    with path.open(newline="", encoding="utf-8-sig") as f:
+        rows = [r for r in csv.reader(f) if r]
+    header = [h.strip() for h in rows[0]] if rows else []
+    names = [h + STD_SUFFIX for h in HEADER]
+    have = [n for n in names if n in header]
+    if not have:
+        return None
+    if len(have) < len(names):
+        raise ValueError(f"{path}: {', '.join(have)}: a seed spread needs all four columns "
+                         f"{','.join(names)}; missing {', '.join(n for n in names if n not in have)}")
+    idx = [header.index(n) for n in names]
+    out = np.empty((len(rows) - 1, len(names)))
+    for line, row in enumerate(rows[1:], start=2):
+        for j, i in enumerate(idx):
+            try:
+                v = float(row[i])
+            except (ValueError, IndexError):
+                v = float("nan")
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"{path}: line {line}: {names[j]}: must be a finite standard deviation >= 0, "
+                                 f"got {row[i] if i < len(row) else 'nothing'!r}")
+            out[line - 2, j] = v
+    return {k: out[:, j] for j, k in enumerate(("gamma", "u", "tau", "sigma"))}

@@ -34,6 +34,7 @@ from .data import PathData, load_dataset, normalized_rms, sigma0_of
 from .dataset import Dataset
 from .outputs import Refusal, atomic_output, staged
 from .replay import replay
+from .spread import validation_spread
 
 GOAL_RMS = 0.10
 FIGURES = ("fig14_cnd_calibration.png", "fig15_ctd_calibration.png", "fig16_cnl_validation.png",
@@ -230,14 +231,67 @@ def comparison_table(summary: dict) -> list:
             for k, _ in MODELS:
                 if tables[k]:
                     row[k] = tables[k].get(r["path"], {}).get(f"rms_{q}", float("nan"))
+            _spread_columns(row, summary.get("spread"), [k for k, _ in MODELS if tables[k]])
             rows.append(row)
     return rows
+
+
+def _spread_columns(row: dict, spread: dict | None, models: list) -> None:
+    """row["spread"]: the seed spread of its leg and quantity (spread.validation_spread);
+    row["ratio_<model>"]: that model's error / the spread; None where either is not
+    known. Nothing is added when the spread is not known at all."""
+    if not spread or not spread.get("known"):
+        return
+    sp = spread["legs"].get(row["path"], {}).get(row["quantity"])
+    row["spread"] = sp
+    for k in models:
+        e = row[k]
+        row["ratio_" + k] = e / sp if sp and e is not None and math.isfinite(e) else None
+
+
+def spread_text(summary: dict) -> list:
+    """The seed spread's lines below the comparison table: how it was measured and, per
+    model, the worst error / spread and the rows within the spread; or one line saying
+    it is not known.
+
+    Parameters
+    ----------
+    summary : dict
+        run_validation's summary.
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> print("\n".join(spread_text(run_validation("ens", "out"))))   # doctest: +SKIP
+    """
+    sp = summary.get("spread") or {}
+    if not sp.get("known"):
+        return ["seed spread: " + sp.get("why", "not known")]
+    rows = comparison_table(summary)
+    L = [f"seed spread: {sp['source']}"]
+    for k, lab in MODELS:
+        rs = [r for r in rows if r.get("ratio_" + k) is not None]
+        if not rs:
+            continue
+        w = max(rs, key=lambda r: r["ratio_" + k])
+        L.append(f"{lab}: worst error / seed spread {w['ratio_' + k]:.2f} ({w['path']}, {w['quantity']}); "
+                 f"within the spread (<= 1) on {sum(r['ratio_' + k] <= 1.0 for r in rs)} of {len(rs)}")
+    missing = sorted({r["path"] for r in rows if r.get("spread") is None})
+    if missing:
+        L.append("seed spread not known for " + ", ".join(missing) + " (a leg the second folder does not hold)")
+    return L
 
 
 def comparison_text(summary: dict, markdown_table: bool = True) -> list:
     """The side-by-side table as Markdown (or plain text) lines, and the worst of each model."""
     cols = [(k, lab) for k, lab in MODELS if summary.get("validation_" + k)]
     rows = comparison_table(summary)
+    # with a known seed spread: its column and each model's error / spread beside the errors
+    cols += ([("spread", "seed spread")] + [("ratio_" + k, f"{k} / spread") for k, _ in cols]
+             if (summary.get("spread") or {}).get("known") else [])
     if markdown_table:
         L = ["| path | kind | sigma0 (MPa) | K (MPa/mm) | quantity | " + " | ".join(l for _, l in cols) + " |",
              "|---|---|---|---|---|" + "---|" * len(cols)]
@@ -245,12 +299,17 @@ def comparison_text(summary: dict, markdown_table: bool = True) -> list:
             L.append(f"| {r['path']} | {r['kind']} | {r['sigma0']:.3g} | {r['K']:.3g} | {r['quantity']} | " +
                      " | ".join(_fmt(r[k], ".4f") for k, _ in cols) + " |")
     else:
-        L = [f"{'path':28s} {'quantity':8s} " + " ".join(f"{k:>10s}" for k, _ in cols)]
+        heads = [k.replace("ratio_", "") + "/spread" if k.startswith("ratio_") else k for k, _ in cols]
+        wid = [max(10, len(h)) for h in heads]
+        L = [f"{'path':28s} {'quantity':8s} " + " ".join(f"{h:>{n}s}" for h, n in zip(heads, wid))]
         for r in rows:
-            L.append(f"{r['path']:28s} {r['quantity']:8s} " + " ".join(f"{_fmt(r[k], '.4f'):>10s}" for k, _ in cols))
+            L.append(f"{r['path']:28s} {r['quantity']:8s} " + " ".join(
+                f"{_fmt(r[k], '.4f'):>{n}s}" for (k, _), n in zip(cols, wid)))
     L.append("")
+    models = [(k, lab) for k, lab in MODELS if summary.get("validation_" + k)]
     L.append("worst normalised RMS: " + ", ".join(
-        f"{lab} {_fmt(summary['validation_' + k + '_worst'], '.4f')}" for k, lab in cols) + f" (goal {GOAL_RMS})")
+        f"{lab} {_fmt(summary['validation_' + k + '_worst'], '.4f')}" for k, lab in models) + f" (goal {GOAL_RMS})")
+    L += spread_text(summary)
     return L
 
 
@@ -313,7 +372,8 @@ def _worst(table: list) -> float:
 
 
 def run_validation(data_dir, out, *, cnl_calibration=None, extended=False, free=None, hold=None,
-                   fix_constants=True, tol=1e-6, max_points=60, figures=True, start=None, log=None) -> dict:
+                   fix_constants=True, tol=1e-6, max_points=60, figures=True, start=None, log=None,
+                   spread_with=None) -> dict:
     """Calibrate on the calibration legs of data_dir, predict the validation
     legs, compare with the paper's DEM, write figures, JSON and Markdown to
     `out`. Models, side by side: the paper's relation (always), the extended
@@ -336,6 +396,8 @@ def run_validation(data_dir, out, *, cnl_calibration=None, extended=False, free=
     if log is not None:
         log("held out for validation (not fitted): " + ", ".join(Path(p.name).name for p in val))
         log("calibration legs: " + ", ".join(Path(p.name).name for k in ("cnd", "ctd", "cnl") for p in cal[k]))
+    # the seed spread of each validation leg (spread_with: a second sample's folder) and its band
+    spread = validation_spread(val, data_dir, spread_with)
     out.mkdir(parents=True, exist_ok=True)  # after the inputs are read: a refused input leaves nothing behind
     kw = dict(free=free, hold=hold, fix_constants=fix_constants, tol=tol, max_points=max_points)
     legs = cal["cnd"] + cal["ctd"] + cal["cnl"]
@@ -352,7 +414,8 @@ def run_validation(data_dir, out, *, cnl_calibration=None, extended=False, free=
                "calibration_paths": {k: [Path(p.name).name for p in v] for k, v in cal.items()},
                "validation_paths": [Path(p.name).name for p in val],
                "fit": fit.to_dict(), "report": fit.report(),
-               "validation_paper": table, "validation_paper_worst": _worst(table), "converged": fit.success}
+               "validation_paper": table, "validation_paper_worst": _worst(table), "converged": fit.success,
+               "spread": spread}
     main_fit, main_pred = fit, pred
     if extended:
         fit_x, pred_x, table_x = one(True, start=fit.parameters.to_dict())

@@ -41,14 +41,14 @@ import numpy as np
 
 from ..data import REVERSAL_PREFIX, load_path
 from ..outputs import Refusal, check_folder, write_text
-from ..paths import read_path
+from ..paths import STD_SUFFIX, read_path
 from ..signals import Stopped, stop_on_signals
 from .collect import CSV_HEADER
 from .config import SETTINGS_FILE, Config, derived, read_settings, settings_text
 from .plan import build_plan
 
 QUANTITIES = ("gamma", "u", "tau", "sigma")
-STD_HEADER = ",".join(f"{h}_std" for h in CSV_HEADER.split(","))
+STD_HEADER = ",".join(h + STD_SUFFIX for h in CSV_HEADER.split(","))   # what paths.read_std reads
 GENERATOR = "infilljoint.dem ensemble"
 #: seconds between progress lines while no seed finishes
 PROGRESS_S = 60.0

@@ -28,10 +28,29 @@ def _on_control(b: PathData, c: np.ndarray, shift: float = 0.0) -> dict:
     return {q: np.interp(c, x, getattr(b, q)[order]) for q in ("gamma", "u", "tau", "sigma")}
 
 
-def _within(a: PathData, lo: float, hi: float) -> PathData:
-    keep = (a.control >= lo) & (a.control <= hi)
-    return PathData(a.name, a.kind, a.gamma[keep], a.u[keep], a.tau[keep], a.sigma[keep],
-                    a.stiffness, a.info)
+def on_rows(a: PathData, b: PathData) -> tuple:
+    """B's leg read at A's rows from A's start, as a relation's prediction is
+    (a leg that starts where an earlier one ended, a CTD after a shear, is
+    read on the same control increments).
+
+    Parameters
+    ----------
+    a, b : PathData
+        Legs of one kind.
+
+    Returns
+    -------
+    tuple
+        ({quantity: B's values at A's control values}, boolean mask of A's
+        rows inside B's control range).
+
+    Examples
+    --------
+    >>> vals, inside = on_rows(leg_a, leg_b)      # doctest: +SKIP
+    """
+    shift = float(a.control[0] - b.control[0])
+    inside = (a.control >= float(b.control.min()) + shift) & (a.control <= float(b.control.max()) + shift)
+    return _on_control(b, a.control, shift), inside
 
 
 def _pair(leg: str, pa: PathData, pb: PathData, hi: float | None = None) -> list:
@@ -39,15 +58,14 @@ def _pair(leg: str, pa: PathData, pb: PathData, hi: float | None = None) -> list
     rows inside B's control range (and below `hi`); [] if fewer than 3 rows."""
     if pa.kind != pb.kind:
         raise ValueError(f"{leg}: a {pa.kind} leg in the first folder but a {pb.kind} leg in the second")
-    # B's leg from A's start, as a relation's prediction is: a leg that starts where
-    # an earlier one ended (a CTD after a shear) is read on the same control increments
-    shift = float(pa.control[0] - pb.control[0])
-    top = float(pb.control.max()) + shift
-    sub = _within(pa, float(pb.control.min()) + shift, top if hi is None else min(top, hi))
+    vals, keep = on_rows(pa, pb)
+    if hi is not None:
+        keep &= pa.control <= hi
+    sub = PathData(pa.name, pa.kind, pa.gamma[keep], pa.u[keep], pa.tau[keep], pa.sigma[keep], pa.stiffness, pa.info)
     if len(sub) < 3:
         return []
     return [{"leg": Path(leg).stem, "kind": pa.kind, "quantity": q, "nrms": v, "rows": len(sub)}
-            for q, v in normalized_rms(sub, _on_control(pb, sub.control, shift)).items()
+            for q, v in normalized_rms(sub, {k: x[keep] for k, x in vals.items()}).items()
             # tau on a CTD leg is noise around zero: its range is no scale
             if not (pa.kind == "CTD" and q == "tau")]
 
