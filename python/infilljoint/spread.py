@@ -180,7 +180,8 @@ def validation_spread(val: list, data_dir, spread_with=None) -> dict:
     dict
         ``known`` (bool), ``source`` (how it was measured) or ``why`` (why
         not known), ``seeds`` (int or None), ``legs``: leg file name ->
-        {quantity: spread or None (that leg or quantity not known)}.
+        {quantity: spread or None (that leg or quantity not known)}, and,
+        when known, ``unknown_legs``: why a leg may have none.
 
     Raises
     ------
@@ -200,6 +201,7 @@ def validation_spread(val: list, data_dir, spread_with=None) -> dict:
             raise Refusal(f"--spread-with {spread_with}: {data_dir} is an ensemble folder (its seed spread is in "
                           "its *_std columns); --spread-with is for a single-sample folder")
         return {"known": True, "seeds": 2, "legs": _two_samples(val, data_dir, spread_with),
+                "unknown_legs": f"not in {spread_with}, or too short there",
                 "source": f"{spread_with} against {data_dir}: RMS of the difference / range of {data_dir}'s "
                           "quantity (infilljoint dem check --against)"}
     if not with_std:
@@ -212,5 +214,6 @@ def validation_spread(val: list, data_dir, spread_with=None) -> dict:
                        "(generator, seeds): the seed spread is not known"}
     return {"known": True, "seeds": n,
             "legs": {Path(p.name).name: ensemble_nrms(p, n) for p in with_std},
+            "unknown_legs": "no *_std columns",
             "source": f"the {n} seeds of {data_dir}: RMS over the seeds of one seed - the mean of the others / "
                       "range of the mean (sqrt(N/(N-1)) x RMS of the *_std column)"}

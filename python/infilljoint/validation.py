@@ -281,7 +281,7 @@ def spread_text(summary: dict) -> list:
                  f"within the spread (<= 1) on {sum(r['ratio_' + k] <= 1.0 for r in rs)} of {len(rs)}")
     missing = sorted({r["path"] for r in rows if r.get("spread") is None})
     if missing:
-        L.append("seed spread not known for " + ", ".join(missing) + " (a leg the second folder does not hold)")
+        L.append("seed spread not known for " + ", ".join(missing) + f" ({sp['unknown_legs']})")
     return L
 
 

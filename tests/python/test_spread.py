@@ -183,22 +183,35 @@ def test_one_sample_says_in_one_line_that_the_spread_is_not_known(tmp_path):
     json.dumps(s["spread"], allow_nan=False)
 
 
-def _cnl(d: Path, du: float, rows: int) -> Path:
-    """A folder with one CNL leg: u = 0.3 - 0.1 gamma + du, tau = 1 + 0.5 gamma."""
+def _cnl(d: Path, du: float, rows: int, legs=("cnl_sigma05",), dtau=0.0) -> Path:
+    """A folder of CNL legs: u = 0.3 - 0.1 gamma + du, tau = 1 + 0.5 gamma + dtau."""
     d.mkdir()
     g = np.linspace(0.0, 5.0, rows)
-    np.savetxt(d / "cnl_sigma05.csv", np.column_stack([g, 0.3 - 0.1 * g + du, 1 + 0.5 * g, 0 * g + 5.0]),
-               delimiter=",", header=HEADER, comments="", fmt="%.12g")
-    (d / "index.json").write_text(json.dumps([{"file": "cnl_sigma05.csv", "kind": "CNL", "sigma0_MPa": 5.0}]))
+    for leg in legs:
+        np.savetxt(d / f"{leg}.csv", np.column_stack([g, 0.3 - 0.1 * g + du, 1 + 0.5 * g + dtau, 0 * g + 5.0]),
+                   delimiter=",", header=HEADER, comments="", fmt="%.12g")
+    (d / "index.json").write_text(json.dumps([{"file": f"{leg}.csv", "kind": "CNL", "sigma0_MPa": 5.0}
+                                              for leg in legs]))
     return d
 
 
 def test_two_folders_give_dem_checks_measure_and_the_band_between_them(tmp_path):
-    a, b = _cnl(tmp_path / "a", 0.0, 101), _cnl(tmp_path / "b", -0.05, 37)
+    a = _cnl(tmp_path / "a", 0.0, 101, ("cnl_sigma05", "cnl_other"))
+    b = _cnl(tmp_path / "b", -0.05, 37, dtau=0.1)
     val = load_dataset(a)
     got = spread.validation_spread(val, a, b)
     want = {r["quantity"]: r["nrms"] for r in scatter.leg_differences(a, b)}
     assert got["legs"]["cnl_sigma05.csv"] == want and want["u"] == pytest.approx(0.1, rel=1e-9)
+    assert want["tau"] == pytest.approx(0.1 / 2.5, rel=1e-9)
+    assert got["legs"]["cnl_other.csv"] == {"tau": None, "u": None} and val[1].spread is None
+    table = [{"path": Path(p.name).name, "kind": "CNL", "sigma0": 5.0, "K": 0.0, "rms_tau": 0.2, "rms_u": 0.3,
+              "worst": 0.3} for p in val]
+    text = V.comparison_text({"validation_paper": table, "validation_paper_worst": 0.3, "spread": got}, False)
+    assert text[2].split()[2:] == ["0.3000", "0.1000", "3.0000"]                    # cnl_sigma05.csv u
+    assert text[4].split()[2:] == ["0.3000", "—", "—"]                              # cnl_other.csv u
+    assert f"seed spread not known for cnl_other.csv (not in {b}, or too short there)" in text
+    assert "the paper's relation: worst error / seed spread 5.00 (cnl_sigma05.csv, tau); within the spread " \
+           "(<= 1) on 0 of 2" in text
     lo, hi = val[0].spread.band["u"]
     np.testing.assert_allclose(lo, val[0].u - 0.05, atol=1e-12)
     np.testing.assert_allclose(hi, val[0].u, atol=1e-12)
@@ -241,3 +254,15 @@ def test_the_band_is_drawn_behind_the_curve_on_the_control_panels_only(ens):
     lo, hi = p.spread.band["sigma"]
     assert ys.min() == pytest.approx(lo.min()) and ys.max() == pytest.approx(hi.max())
     plt.close(fig)
+
+
+def test_calibrate_on_an_ensemble_says_its_rows_are_spread_weighted(ens, tmp_path, capsys):
+    out = tmp_path / "fit"
+    assert main(["calibrate", str(ens), "--out", str(out), "--free", "phi_deg", "--max-points", "15",
+                 "--no-figures"]) == 0
+    n = len(load_dataset(ens))
+    assert (f"{n} of {n} legs are seed means: their rows weighted by the seed spread "
+            f"(1/max(std, {spread.SPREAD_FLOOR:g} x the leg's RMS std)") in capsys.readouterr().out
+    assert main(["calibrate", str(ens / "seed1"), "--out", str(tmp_path / "one"), "--free", "phi_deg",
+                 "--max-points", "15", "--no-figures"]) == 0
+    assert "seed means" not in capsys.readouterr().out
