@@ -38,8 +38,8 @@ from .outputs import Refusal
 #: a row's spread weight is 1 / max(std, SPREAD_FLOOR x the leg's RMS std): a row
 #: weighs at most twice a row of the leg's typical spread. With the few seeds of an
 #: ensemble a row's sample std is itself uncertain (of 2 seeds, below half the true
-#: std on 38 % of the rows, zero where the curves cross), and a start row (all seeds
-#: at one state) has none: beyond 2x the weights would follow that noise, not the DEM
+#: std on 38 % of the rows, zero where the two curves cross): beyond 2x the weights
+#: would follow that sampling noise of the std, not the DEM
 SPREAD_FLOOR = 0.5
 
 
@@ -106,7 +106,7 @@ def weighted(res: list, weights) -> list:
     return [r if w is None else r * w for r, w in zip(res, weights)]
 
 
-def seed_count(data_dir) -> int | None:
+def _seed_count(data_dir) -> int | None:
     """The number of seeds in an ensemble folder's mean (its metadata.json's
     ``seeds``), None if data_dir is not an ensemble folder."""
     from .dem.ensemble import GENERATOR
@@ -122,7 +122,7 @@ def seed_count(data_dir) -> int | None:
     return len(m["seeds"])
 
 
-def ensemble_nrms(p: PathData, n_seeds: int) -> dict:
+def _ensemble_nrms(p: PathData, n_seeds: int) -> dict:
     """The seed spread of an ensemble leg in the validation measure:
     sqrt(N / (N - 1)) x RMS of its std over the rows after the first / range
     of the mean, per quantity of p.outputs (None where the range is zero)."""
@@ -195,7 +195,7 @@ def validation_spread(val: list, data_dir, spread_with=None) -> dict:
     {'tau': 0.0876, 'u': 0.235}
     """
     with_std = [p for p in val if p.spread is not None and p.spread.std is not None]
-    n = seed_count(data_dir)
+    n = _seed_count(data_dir)
     if spread_with is not None:
         if with_std or n is not None:
             raise Refusal(f"--spread-with {spread_with}: {data_dir} is an ensemble folder (its seed spread is in "
@@ -213,7 +213,7 @@ def validation_spread(val: list, data_dir, spread_with=None) -> dict:
                 "why": f"{data_dir}: its legs have *_std columns but its metadata.json names no ensemble's seeds "
                        "(generator, seeds): the seed spread is not known"}
     return {"known": True, "seeds": n,
-            "legs": {Path(p.name).name: ensemble_nrms(p, n) for p in with_std},
+            "legs": {Path(p.name).name: _ensemble_nrms(p, n) for p in with_std},
             "unknown_legs": "no *_std columns",
             "source": f"the {n} seeds of {data_dir}: RMS over the seeds of one seed - the mean of the others / "
                       "range of the mean (sqrt(N/(N-1)) x RMS of the *_std column)"}
