@@ -309,7 +309,8 @@ def comparison_text(summary: dict, markdown_table: bool = True) -> list:
     models = [(k, lab) for k, lab in MODELS if summary.get("validation_" + k)]
     L.append("worst normalised RMS: " + ", ".join(
         f"{lab} {_fmt(summary['validation_' + k + '_worst'], '.4f')}" for k, lab in models) + f" (goal {GOAL_RMS})")
-    L += spread_text(summary)
+    # Markdown: one paragraph each
+    L += [x for line in spread_text(summary) for x in ([""] if markdown_table else []) + [line]]
     return L
 
 
