@@ -266,3 +266,15 @@ def test_calibrate_on_an_ensemble_says_its_rows_are_spread_weighted(ens, tmp_pat
     assert main(["calibrate", str(ens / "seed1"), "--out", str(tmp_path / "one"), "--free", "phi_deg",
                  "--max-points", "15", "--no-figures"]) == 0
     assert "seed means" not in capsys.readouterr().out
+
+
+def test_the_coulomb_slip_joint_is_fitted_with_the_same_row_weights(ens, monkeypatch):
+    """validate's Coulomb-slip joint on an ensemble: its fit changes when the spread
+    weights are taken out, and a single sample's does not."""
+    from infilljoint.coulomb import fit_coulomb
+
+    mean, single = ([p for p in load_dataset(d) if p.kind == "CNL"] for d in (ens, ens / "seed1"))
+    now = [fit_coulomb(legs, max_points=10)[0].to_dict() for legs in (mean, single)]
+    monkeypatch.setattr(spread, "row_weights", lambda *_: None)
+    before = [fit_coulomb(legs, max_points=10)[0].to_dict() for legs in (mean, single)]
+    assert now[1] == before[1] and now[0] != before[0]
