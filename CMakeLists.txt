@@ -120,7 +120,9 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/infilljointConfig.cmake
 if(INFILLJOINT_BUILD_PYTHON)
   find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
-  pybind11_add_module(_core python/src/bindings.cpp)
+  # one binding file per concept (python/src/bindings.hpp lists them)
+  pybind11_add_module(_core python/src/bindings.cpp python/src/parameters.cpp python/src/relation.cpp
+    python/src/joint.cpp python/src/joint3d.cpp python/src/paths.cpp python/src/batch.cpp)
   target_link_libraries(_core PRIVATE infilljoint)
   infilljoint_link_batch_kernels(_core)
   infilljoint_optimize(_core)

@@ -1,6 +1,6 @@
-# Type stub of the compiled module infilljoint._core (python/src/bindings.cpp).
+# Type stub of the compiled module infilljoint._core (python/src/*.cpp).
 # Stresses in the parameters' stress unit (MPa by default), lengths in their
-# length unit (mm); tests/python/test_package.py checks the stub against the module.
+# length unit (mm); tests/python/test_stub.py checks the stub against the module both ways.
 from typing import ClassVar, Optional, Tuple
 
 import numpy as np
@@ -148,4 +148,4 @@ def step3d_batch(p: Parameters, tau1: npt.NDArray[np.float64], tau2: npt.NDArray
                  dgamma2: npt.NDArray[np.float64], du: npt.NDArray[np.float64], tol: float = 1e-8,
                  opening: Optional[npt.NDArray[np.float64]] = None) -> npt.NDArray[np.int32]: ...
 def batch_isa() -> str: ...
-def status_message(code: int, /) -> str: ...  # positional (the binding names no argument)
+def status_message(code: int) -> str: ...
