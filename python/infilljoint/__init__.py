@@ -5,7 +5,8 @@ increment integrator, path drivers, calibration and DEM tools.
 Units: the defaults are the paper's MPa and mm (moduli MPa/mm); any
 consistent system works (Parameters.scaled / Parameters.si). Signs: sigma > 0
 in compression, u > 0 in closure, tau and gamma positive in the shear
-direction.
+direction. The manual's Python reference lists every public name; their
+Examples assume ``import infilljoint as ij`` and ``import numpy as np``.
 """
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ try:  # the compiled core; without it the pure-Python parts (dem, data, features
     from ._core import Joint, Parameters, friction_line, increment, moduli, status_message, step_batch
     from ._core import Joint3D, step3d_batch
     from ._core import batch_isa
+    from .calibration import calibrate  # SciPy is imported on the first fit, not here
 except ImportError as _e:
     _CORE_ERROR = _e
 
@@ -54,16 +56,29 @@ __all__ = [
 _HERE = _Path(__file__).resolve().parent
 
 
-def calibrate(*args, **kwargs):
-    """Least-squares calibration on CND/CTD/CNL/CNS legs (``cns=[(file_or_array, K), ...]``); see
-    infilljoint.calibration.calibrate."""
-    from .calibration import calibrate as _calibrate
-
-    return _calibrate(*args, **kwargs)
-
-
 def get_include() -> str:
-    """Folder holding infilljoint.h and the C++ headers (infilljoint/*.hpp)."""
+    """The folder holding infilljoint.h and the C++ headers.
+
+    Pass it to the compiler (``-I``) of a host that includes
+    ``infilljoint.h`` (the C ABI) or ``infilljoint/*.hpp`` (the C++ core);
+    the :doc:`/block-code` page shows a build.
+
+    Returns
+    -------
+    str
+        The installed ``include`` folder, or ``cpp/include`` of a source tree.
+
+    Raises
+    ------
+    FileNotFoundError
+        No infilljoint.h next to the package.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> (Path(ij.get_include()) / "infilljoint.h").is_file()
+    True
+    """
     for cand in (_HERE / "include", _HERE.parents[1] / "cpp" / "include"):
         if (cand / "infilljoint.h").exists():
             return str(cand)
@@ -71,7 +86,24 @@ def get_include() -> str:
 
 
 def get_library() -> str:
-    """Path of the shared library with the C ABI (libinfilljoint_c)."""
+    """The path of the shared library with the C ABI (libinfilljoint_c).
+
+    Returns
+    -------
+    str
+        ``lib/libinfilljoint_c.so`` (``.dylib``, ``.dll``) of the
+        installed package; the shortest name where several match.
+
+    Raises
+    ------
+    FileNotFoundError
+        The package holds no such library (a build without it).
+
+    Examples
+    --------
+    >>> "infilljoint_c" in ij.get_library()
+    True
+    """
     libdir = _HERE / "lib"
     for pattern in ("libinfilljoint_c.so*", "libinfilljoint_c*.dylib", "infilljoint_c.dll"):
         hits = sorted(libdir.glob(pattern), key=lambda p: len(p.name))
@@ -81,7 +113,25 @@ def get_library() -> str:
 
 
 def get_cmake_dir() -> str:
-    """Folder for find_package(infilljoint): pass as infilljoint_DIR."""
+    """The folder for CMake's ``find_package(infilljoint)``.
+
+    Returns
+    -------
+    str
+        The folder of infilljointConfig.cmake: pass it as
+        ``-Dinfilljoint_DIR=...``.
+
+    Raises
+    ------
+    FileNotFoundError
+        The package holds no CMake package configuration.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> (Path(ij.get_cmake_dir()) / "infilljointConfig.cmake").is_file()
+    True
+    """
     d = _HERE / "lib" / "cmake" / "infilljoint"
     if not d.exists():
         raise FileNotFoundError(f"CMake package config not found in {d}")

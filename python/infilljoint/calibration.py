@@ -81,11 +81,23 @@ def _scales(path: PathData) -> dict:
 
 @dataclass
 class CalibrationResult:
-    """Result of `calibrate`: fitted parameters, uncertainties, residuals and
-    identifiability. `uncertainty[name]` is one standard deviation (inf for an
-    undetermined parameter); `residuals[path]` is the RMS of the normalised
-    residuals of that path (both quantities), `residuals_by_quantity[path]`
-    per quantity."""
+    """The result of `calibrate`: fitted parameters, uncertainties, residuals
+    and identifiability.
+
+    Attributes
+    ----------
+    parameters : Parameters
+        The fitted set.
+    uncertainty : dict of str to float
+        One standard deviation per free parameter (inf: undetermined).
+    residuals, residuals_by_quantity : dict
+        Per leg, the RMS of the normalised residuals (relation - data) /
+        range: over both fitted quantities, and per quantity.
+    determined, undetermined, weak, held : list of str
+        Free parameters by what the legs tell of them.
+    success : bool
+        The optimiser converged.
+    """
 
     parameters: "_core.Parameters"
     uncertainty: dict
@@ -112,6 +124,7 @@ class CalibrationResult:
     warnings: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
+        """The result as plain data (what `to_json` writes; None for an inf uncertainty)."""
         return {
             "parameters": self.parameters.to_dict(),
             "uncertainty": {k: (v if math.isfinite(v) else None) for k, v in self.uncertainty.items()},
@@ -137,12 +150,12 @@ class CalibrationResult:
         }
 
     def to_json(self, path) -> None:
+        """Writes `to_dict` as JSON to the file `path` (atomically; replaces it)."""
         write_text(path, json.dumps(self.to_dict(), indent=2))
 
     def report(self) -> str:
-        """The fitted parameters beside Table 2, what is not determined (held
-        or moved) and which test would determine it, bound warnings, the
-        residuals per leg and the optimizer's verdict."""
+        """The fit as text: the parameters beside Table 2, what is not determined and which test
+        would determine it, bound warnings, the residuals per leg and the optimizer's verdict."""
         d = self.parameters.to_dict()
         lines = ["Calibration of the relation (least squares on the relation's responses)", ""]
         lines.append(f"{'parameter':24s} {'fitted':>10s} {'+/- 1 std':>10s} {'Table 2':>10s}  status")
@@ -300,12 +313,24 @@ def calibrate(cnd=(), ctd=(), cnl=(), cns=(), *, data=None, options=None, **keyw
     Raises
     ------
     ValueError
-        No leg, a bad leg (naming it), an unknown parameter or option.
+        No leg, a bad leg (naming it; a `Refusal` for a file), an unknown
+        parameter or an invalid held value.
+    TypeError
+        An unknown option keyword.
 
     Examples
     --------
-    >>> fit = calibrate(cnd=["cnd_5.csv"], cns=[("cns_5_K20.csv", 20.0)], hold={"N_uf": 8.0})  # doctest: +SKIP
-    >>> print(fit.report())  # doctest: +SKIP
+    A shear made with G_gamma0 = 5 MPa/mm gives it back (lab data: :doc:`/guides/lab-data`):
+
+    >>> made = ij.Parameters(G_gamma0=5.0)
+    >>> r = ij.drive(made, [ij.CTD(sigma=5.0), ij.CND(gamma=1.0)], points=20).leg(1, 20)
+    >>> fit = ij.calibrate(cnd=[np.column_stack([r.gamma, r.u, r.tau, r.sigma])], free="G_gamma0", guess=False)
+    >>> print(fit.success, f"{fit.parameters.G_gamma0:.4f}", fit.determined)
+    True 5.0000 ['G_gamma0']
+    >>> ij.calibrate()
+    Traceback (most recent call last):
+        ...
+    ValueError: calibrate: no legs given (cnd=, ctd=, cnl=, cns= or data=)
     """
     import dataclasses
 

@@ -1,4 +1,9 @@
-"""Loading paths (legs), the path driver and the CSV layout of path files."""
+"""Loading paths (legs), the path driver and the CSV layout of path files.
+
+Targets are totals: a target below the current value runs the leg
+backwards (an unloading). The manual's :doc:`/guides/paths` page shows
+paths of every kind.
+"""
 from __future__ import annotations
 
 import csv
@@ -29,8 +34,30 @@ def _finite(name: str, v: float) -> float:
 
 @dataclass(frozen=True)
 class CTD:
-    """Constant tangential displacement (oedometric): dgamma = 0, to a total
-    normal displacement u or to a normal stress sigma (exactly one)."""
+    """Constant tangential displacement (oedometric): dgamma = 0.
+
+    Parameters
+    ----------
+    u : float, optional
+        Total normal displacement to reach [length], > 0 closing.
+    sigma : float, optional
+        Normal stress to reach [stress], >= 0. Give exactly one of u, sigma.
+
+    Raises
+    ------
+    ValueError
+        Neither or both targets, a non-finite one, or sigma < 0.
+
+    Examples
+    --------
+    >>> r = ij.drive(ij.Parameters(), ij.CTD(sigma=5.0), points=10)
+    >>> print(f"sigma {r.sigma[-1]:.4f} u {r.u[-1]:.4f}")
+    sigma 5.0000 u 0.2193
+    >>> ij.CTD(u=0.1, sigma=5.0)
+    Traceback (most recent call last):
+        ...
+    ValueError: CTD needs exactly one target: u=... or sigma=...
+    """
 
     u: float | None = None
     sigma: float | None = None
@@ -51,7 +78,21 @@ class CTD:
 
 @dataclass(frozen=True)
 class CND:
-    """Constant normal displacement (constant volume): du = 0, to total gamma."""
+    """Constant normal displacement (constant volume): du = 0.
+
+    Parameters
+    ----------
+    gamma : float
+        Total shear displacement to reach [length].
+
+    Examples
+    --------
+    Table 2's constant-volume shear from 0 to 1 mm at 5 MPa:
+
+    >>> r = ij.drive(ij.Parameters(), [ij.CTD(sigma=5.0), ij.CND(gamma=1.0)], points=10)
+    >>> print(f"tau {r.tau[-1]:.4f} sigma {r.sigma[-1]:.4f}")
+    tau 2.3803 sigma 6.6897
+    """
 
     gamma: float
 
@@ -63,8 +104,27 @@ class CND:
 
 @dataclass(frozen=True)
 class CNS:
-    """Constant normal stiffness: sigma = sigma_start - K (u - u_start), to
-    total gamma; K (stress/length) >= 0; K = 0 is CNL."""
+    """Constant normal stiffness: sigma = sigma_start - K (u - u_start).
+
+    Parameters
+    ----------
+    gamma : float
+        Total shear displacement to reach [length].
+    stiffness : float
+        Normal stiffness K of the surroundings [stress/length], >= 0
+        (0 is CNL).
+
+    Raises
+    ------
+    ValueError
+        A non-finite or negative stiffness.
+
+    Examples
+    --------
+    >>> r = ij.drive(ij.Parameters(), [ij.CTD(sigma=5.0), ij.CNS(gamma=1.0, stiffness=20.0)], points=10)
+    >>> print(f"tau {r.tau[-1]:.4f} sigma {r.sigma[-1]:.4f} u {r.u[-1]:.4f}")
+    tau 2.1507 sigma 5.4211 u 0.1982
+    """
 
     gamma: float
     stiffness: float
@@ -81,7 +141,19 @@ class CNS:
 
 @dataclass(frozen=True)
 class CNL:
-    """Constant normal load: sigma held at its value at the leg's start."""
+    """Constant normal load: sigma held at its value at the leg's start.
+
+    Parameters
+    ----------
+    gamma : float
+        Total shear displacement to reach [length].
+
+    Examples
+    --------
+    >>> r = ij.drive(ij.Parameters(), [ij.CTD(sigma=5.0), ij.CNL(gamma=1.0)], points=10)
+    >>> print(f"tau {r.tau[-1]:.4f} sigma {r.sigma[-1]:.4f} u {r.u[-1]:.4f}")
+    tau 2.0628 sigma 5.0000 u 0.1909
+    """
 
     gamma: float
 
@@ -93,7 +165,25 @@ class CNL:
 
 @dataclass(frozen=True)
 class Mixed:
-    """General mixed control to total gamma: a dtau + b dsigma + c dgamma + e du = 0."""
+    """General mixed control: a dtau + b dsigma + c dgamma + e du = 0.
+
+    Parameters
+    ----------
+    gamma : float
+        Total shear displacement to reach [length].
+    a, b : float, optional
+        Coefficients of dtau and dsigma [-], default 0.
+    c, e : float, optional
+        Coefficients of dgamma and du [stress/length], default 0.
+
+    Examples
+    --------
+    b = 1 alone holds sigma: the CNL shear.
+
+    >>> r = ij.drive(ij.Parameters(), [ij.CTD(sigma=5.0), ij.Mixed(gamma=1.0, b=1.0)], points=10)
+    >>> print(f"tau {r.tau[-1]:.4f} sigma {r.sigma[-1]:.4f}")
+    tau 2.0628 sigma 5.0000
+    """
 
     gamma: float
     a: float = 0.0
@@ -109,7 +199,25 @@ class Mixed:
 
 @dataclass
 class PathResult:
-    """Rows of a driven path: row 0 is the start state, then `points` per leg."""
+    """Rows of a driven path: row 0 is the start state, then `points` per leg.
+
+    Attributes
+    ----------
+    gamma, u : numpy.ndarray
+        Shear and normal displacement per row [length].
+    tau, sigma : numpy.ndarray
+        Shear and normal stress per row [stress].
+    final : Joint
+        The joint at the end of the path (a start for the next drive).
+    stats : dict
+        The integrator's work (substeps, rejected, events, evaluations).
+
+    Examples
+    --------
+    >>> r = ij.drive(ij.Parameters(), [ij.CTD(sigma=5.0), ij.CND(gamma=1.0)], points=10)
+    >>> print(len(r), f"{r.final.tau:.4f}")
+    21 2.3803
+    """
 
     gamma: np.ndarray
     u: np.ndarray
@@ -122,18 +230,92 @@ class PathResult:
         return len(self.gamma)
 
     def leg(self, i: int, points: int) -> "PathResult":
-        """Rows of leg i (its start row included)."""
+        """Rows of leg i (its start row included).
+
+        Parameters
+        ----------
+        i : int
+            Leg index, from 0.
+        points : int
+            The rows per leg the path was driven with.
+
+        Returns
+        -------
+        PathResult
+            ``points + 1`` rows (fewer past the end); final and stats those
+            of the whole path.
+
+        Examples
+        --------
+        >>> r = ij.drive(ij.Parameters(), [ij.CTD(sigma=5.0), ij.CND(gamma=1.0)], points=10)
+        >>> shear = r.leg(1, 10)
+        >>> print(len(shear), f"{shear.gamma[0]:.1f} {shear.gamma[-1]:.1f} {shear.sigma[0]:.4f}")
+        11 0.0 1.0 5.0000
+        """
         sl = slice(i * points, (i + 1) * points + 1)
         return PathResult(self.gamma[sl], self.u[sl], self.tau[sl], self.sigma[sl], self.final, self.stats)
 
     def to_csv(self, path) -> None:
+        """Writes the rows as a path file (`write_path`).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The CSV file to write (replaced if it exists).
+
+        Examples
+        --------
+        >>> import tempfile, pathlib
+        >>> f = pathlib.Path(tempfile.mkdtemp()) / "ctd.csv"
+        >>> ij.drive(ij.Parameters(), ij.CTD(sigma=5.0), points=4).to_csv(f)
+        >>> d = ij.read_path(f)
+        >>> print(len(d["sigma"]), f"{d['u'][-1]:.4f} {d['sigma'][-1]:.4f}")
+        5 0.2193 5.0000
+        """
         write_path(path, self.gamma, self.u, self.tau, self.sigma)
 
 
 def drive(p: "_core.Parameters", legs: Sequence, start=None, tol: float = 1e-8, points: int = 200) -> PathResult:
-    """Runs the legs in sequence from `start` (a Joint, or None for the
-    virgin state) and returns the path. Targets are totals: a target below
-    the current value runs the leg backwards."""
+    """Runs the legs in sequence and returns the path.
+
+    Parameters
+    ----------
+    p : Parameters
+        The relation's parameters.
+    legs : leg or sequence of legs
+        `CTD`, `CND`, `CNL`, `CNS` or `Mixed`, run in order. Targets are
+        totals: a target below the current value runs the leg backwards.
+    start : Joint, optional
+        The start state (its parameters are not used); default the virgin
+        state (all zero).
+    tol : float, optional
+        Relative tolerance of the integration, default 1e-8.
+    points : int, optional
+        Rows per leg, in [1, 100000], default 200.
+
+    Returns
+    -------
+    PathResult
+        The start state as row 0, then `points` rows per leg.
+
+    Raises
+    ------
+    ValueError
+        points out of range, a non-finite tol or target, or a leg the
+        relation cannot follow (e.g. a sigma target it cannot reach).
+    RuntimeError
+        The integrator cannot meet tol within its substep budget.
+
+    Examples
+    --------
+    >>> p = ij.Parameters()
+    >>> r = ij.drive(p, [ij.CTD(sigma=5.0), ij.CND(gamma=1.0)], points=10)
+    >>> print(f"{r.gamma[-1]:.4f} {r.tau[-1]:.4f} {r.sigma[-1]:.4f}")
+    1.0000 2.3803 6.6897
+    >>> back = ij.drive(p, ij.CND(gamma=0.0), start=r.final, points=10)  # the shear reversed
+    >>> print(f"{back.gamma[-1]:.4f} {back.tau[-1]:.4f}")
+    0.0000 -0.6662
+    """
     if isinstance(legs, (CTD, CND, CNL, CNS, Mixed)):
         legs = [legs]
     if isinstance(points, bool) or int(points) != points or not 1 <= points <= MAX_POINTS:
@@ -147,8 +329,28 @@ def drive(p: "_core.Parameters", legs: Sequence, start=None, tol: float = 1e-8, 
 
 
 def write_path(path, gamma, u, tau, sigma) -> None:
-    """Writes a path file: CSV with the header gamma_mm,u_mm,tau_MPa,sigma_MPa
-    (atomically: outputs.atomic_output; its folder is created if missing)."""
+    """Writes a path file: CSV with the header gamma_mm,u_mm,tau_MPa,sigma_MPa.
+
+    Written atomically (a temporary file renamed over the target), its
+    folder created if missing; values with 10 significant digits.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV file (replaced if it exists).
+    gamma, u : sequence of float
+        Shear and normal displacement per row [mm].
+    tau, sigma : sequence of float
+        Shear and normal stress per row [MPa].
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "leg.csv"
+    >>> ij.write_path(f, [0.0, 0.5], [0.0, 0.01], [0.0, 1.2], [5.0, 5.0])
+    >>> print(f.read_text().splitlines()[0])
+    gamma_mm,u_mm,tau_MPa,sigma_MPa
+    """
     with atomic_output(path) as tmp, tmp.open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(HEADER)
@@ -157,9 +359,39 @@ def write_path(path, gamma, u, tau, sigma) -> None:
 
 
 def read_path(path) -> dict:
-    """Reads a path file in the contract layout; returns numpy arrays keyed
-    gamma, u, tau, sigma. Raises ValueError naming the file and the problem
-    (missing columns, non-numeric or non-finite values, fewer than 2 rows)."""
+    """Reads a path file (CSV with the header gamma_mm,u_mm,tau_MPa,sigma_MPa).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV file; other columns are ignored, UTF-8 (a byte-order mark
+        is allowed).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        The columns keyed gamma, u [mm], tau, sigma [MPa].
+
+    Raises
+    ------
+    ValueError
+        Naming the file and the problem: not UTF-8, a missing column, a
+        non-numeric or non-finite value (with its line), fewer than 2 rows.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "leg.csv"
+    >>> ij.write_path(f, [0.0, 0.5], [0.0, 0.01], [0.0, 1.2], [5.0, 5.0])
+    >>> d = ij.read_path(f)
+    >>> print(sorted(d), f"{d['tau'][-1]:.4f}")
+    ['gamma', 'sigma', 'tau', 'u'] 1.2000
+    >>> _ = f.write_text("gamma_mm,u_mm,tau_MPa\\n0,0,0\\n")
+    >>> ij.read_path(f)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+        ...
+    ValueError: ...leg.csv: missing column(s) sigma_MPa; expected header gamma_mm,u_mm,tau_MPa,sigma_MPa
+    """
     path = Path(path)
     try:  # utf-8-sig: a byte-order mark (spreadsheet export) is not part of the first header
         with path.open(newline="", encoding="utf-8-sig") as f:
