@@ -54,4 +54,5 @@ case "$where" in "$root/$work/test/"*) ;; *) fail "the tests would import infill
 cd "$work"
 "$root/$work/test/bin/python" -m pytest -q -p no:cacheprovider --rootdir "$root" -c "$root/pyproject.toml" \
   "$root/tests/python/test_parameters.py" "$root/tests/python/test_errors.py" "$root/tests/python/test_paths.py" \
-  "$root/tests/python/test_batch3d.py" "$root/tests/python/test_package.py"
+  "$root/tests/python/test_batch3d.py" "$root/tests/python/test_package.py" "$root/tests/python/test_stub.py" \
+  "$root/tests/python/test_doctests.py"

@@ -1,17 +1,14 @@
 """The package's shape (issue 13): no import circle, no module over 600
 lines, the pure-Python parts import without the compiled core, one version
-(CMakeLists.txt's project() line), and a type stub that matches _core
-both ways (every stub name in the module, every module name in the stub)."""
+(CMakeLists.txt's project() line). The type stub's checks are in
+test_stub.py."""
 from __future__ import annotations
 
 import ast
-import inspect
 import re
 import subprocess
 import sys
 from pathlib import Path
-
-import pytest
 
 import infilljoint as ij
 from infilljoint import _core
@@ -105,69 +102,3 @@ def test_one_version_from_cmake():
     assert m, "CMakeLists.txt: no project(infilljoint VERSION x.y.z ...) line"
     assert ij.__version__ == m.group(1) == _core.version
     assert "version = " not in (ROOT / "pyproject.toml").read_text().split("[project]")[1].split("[")[0]
-
-
-def _stub():
-    return ast.parse((PKG / "_core.pyi").read_text())
-
-
-def test_stub_matches_the_module():
-    """Every name of _core.pyi exists in _core, with the same parameter names."""
-    tree = _stub()
-    checked = 0
-    for node in tree.body:
-        if isinstance(node, ast.FunctionDef):
-            obj = getattr(_core, node.name)
-            _same_args(node, obj)
-            checked += 1
-        elif isinstance(node, ast.ClassDef):
-            cls = getattr(_core, node.name)
-            for item in node.body:
-                if isinstance(item, ast.FunctionDef):
-                    attr = getattr(cls, item.name)
-                    if item.name != "__init__" and not isinstance(inspect.getattr_static(cls, item.name), property):
-                        _same_args(item, attr)
-                    checked += 1
-                elif isinstance(item, ast.AnnAssign):
-                    assert hasattr(cls, item.target.id), (node.name, item.target.id)
-                    checked += 1
-        elif isinstance(node, ast.AnnAssign):
-            assert hasattr(_core, node.target.id)
-    public = {n for n in dir(_core) if not n.startswith("_")}
-    declared = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
-    assert checked > 40 and declared <= public, declared - public
-
-
-def _stub_names(body) -> set:
-    """Names a stub body declares: functions, classes, annotated attributes."""
-    names = {n.name for n in body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
-    return names | {n.target.id for n in body if isinstance(n, ast.AnnAssign)}
-
-
-def test_module_matches_the_stub():
-    """The other way round: every public name of _core, every public member of
-    its classes and every Parameters field (Parameters.names) is in the stub."""
-    tree = _stub()
-    public = {n for n in dir(_core) if not n.startswith("_")}
-    assert public - _stub_names(tree.body) == set()
-    classes = {n.name: n for n in tree.body if isinstance(n, ast.ClassDef)}
-    for name, node in classes.items():
-        members = {m for m in dir(getattr(_core, name)) if not m.startswith("_")}
-        assert members - _stub_names(node.body) == set(), name
-    fields = {n.target.id for n in classes["Parameters"].body if isinstance(n, ast.AnnAssign)} - {"names"}
-    assert fields == set(_core.Parameters.names)
-    assert len(fields) == len(_core.Parameters().to_dict())  # names lists every field the class holds
-
-
-def _same_args(node: ast.FunctionDef, obj):
-    """The stub's parameter names equal those in the binding's signature line."""
-    stub = [a.arg for a in node.args.args + node.args.kwonlyargs if a.arg != "self"]
-    sig = (obj.__doc__ or "").splitlines()[0]
-    if node.args.posonlyargs:  # positional only: pybind11 names them arg0, arg1, ...
-        stub = [f"arg{i}" for i in range(len(node.args.posonlyargs))] + stub
-    m = re.match(rf"{node.name}\((.*)\)", sig)
-    if not m:
-        pytest.fail(f"{node.name}: no signature line in its docstring: {sig!r}")
-    names = [a.split(":")[0].strip() for a in m.group(1).split(", ") if a and not a.startswith("*")]
-    names = [n for n in names if n != "self"]
-    assert names == stub, (node.name, names, stub)
