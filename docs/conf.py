@@ -4,6 +4,7 @@ The pages stay Markdown (MyST); the Python reference is autodoc of the
 installed package with numpydoc docstrings; the C ABI page is written from
 the comments of cpp/include/infilljoint.h.
 """
+import ast
 import sys
 from pathlib import Path
 
@@ -34,6 +35,10 @@ myst_heading_anchors = 4  # links such as block-code.md#abi-and-versions resolve
 
 autosummary_generate = False  # the reference page lists every name itself (a test checks it)
 autodoc_member_order = "bysource"
+# the signatures show argument names and defaults; the types are in each
+# docstring's Parameters section (pybind11's annotations read SupportsFloat | SupportsIndex)
+autodoc_typehints = "none"
+autoclass_content = "both"  # a compiled class's signature is on its __init__'s first docstring line
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 
@@ -41,31 +46,23 @@ html_theme = "alabaster"
 html_title = f"infilljoint {release}"
 
 
-_PROSE = set()  # the objects whose docstring has no numpydoc section
-
-
-def _is_prose(lines) -> bool:
-    """No "Parameters"-style section: a title line underlined with dashes."""
-    return bool(lines) and not any(set(b.strip()) == {"-"} and a.strip() for a, b in zip(lines, lines[1:]))
-
-
-def _note_prose(_app, _what, name, _obj, _options, lines):
-    if _is_prose(lines):
-        _PROSE.add(name)
-
-
-def _verbatim_prose(_app, _what, name, _obj, _options, lines):
-    """A docstring without numpydoc sections is plain prose (written for
-    help()): show it verbatim rather than let reST read its |x| and * as
-    markup. Runs after numpydoc, which leaves such a docstring's text as is."""
-    if name in _PROSE and lines[:1] != ["::"]:  # (autodoc may pass a docstring twice)
-        tag = [ln for ln in lines if "processed by numpydoc" in ln]  # numpydoc's marker: keep it, outside
-        body = [ln for ln in lines if ln not in tag]
-        while body and body[-1].strip() in ("", ".."):
-            body.pop()
-        lines[:] = ["::", ""] + ["   " + ln for ln in body] + [""] + ([".."] + tag if tag else [])
+def _plain_signature(_app, _what, _name, _obj, _options, signature, _return_annotation):
+    """A signature without its annotations and `self`: pybind11 writes both
+    into the docstring's first line, which autodoc_typehints does not touch."""
+    if not signature:
+        return None
+    try:
+        fn = ast.parse(f"def f{signature}: ...").body[0]
+    except SyntaxError:  # not Python syntax: leave it as it is
+        return None
+    a = fn.args
+    if a.args and a.args[0].arg == "self":  # pybind11 names the instance; Python methods' signatures do not
+        a.args.pop(0)
+    for arg in a.posonlyargs + a.args + a.kwonlyargs + [a.vararg, a.kwarg]:
+        if arg is not None:
+            arg.annotation = None
+    return f"({ast.unparse(a)})", None
 
 
 def setup(app):
-    app.connect("autodoc-process-docstring", _note_prose, priority=400)  # before numpydoc (500)
-    app.connect("autodoc-process-docstring", _verbatim_prose, priority=600)  # after it
+    app.connect("autodoc-process-signature", _plain_signature)
