@@ -339,37 +339,49 @@ double JModelInfillJoint::getMaxShearStiffness() const {
   return std::max(p("G_gamma0"), p("G_gammaf")) + std::max(p("G_u_max_plus"), p("G_u_max_minus"));
 }
 
-void JModelInfillJoint::run(Dim dim, State *s) {
-  if (!s) fail(IJ_E_NULL, "run: no state");
-  JointModel::run(dim, s);  // initialize() after a property change
-  // Asked before the state is read: no values are live across the host's
-  // virtual call (a degenerate subcontact does not use it).
-  const bool energy = energy_on_ || s->trackEnergy();
-  const double A = s->area_, Fn0 = s->normal_force_, dn = s->normal_disp_inc_;
-  const DVect3 Fs0 = s->shear_force_, ds = s->shear_disp_inc_;
+namespace {
+// The state bits at the start of a run() call: the last call's "now" bits become "past" ones.
+std::uint32_t rolled_over(std::uint32_t bits) {
+  if (bits & JModelInfillJoint::slip_now) bits |= JModelInfillJoint::slip_past;
+  if (bits & JModelInfillJoint::tension_now) bits |= JModelInfillJoint::tension_past;
+  return bits & ~(JModelInfillJoint::slip_now | JModelInfillJoint::tension_now);
+}
+
+// Refuses a subcontact whose area, force or displacement increment is not
+// finite, or whose area is negative.
+void check_subcontact(const State &s) {
+  const double A = s.area_, Fn0 = s.normal_force_, dn = s.normal_disp_inc_;
+  const DVect3 Fs0 = s.shear_force_, ds = s.shear_disp_inc_;
   // All finite: x * 0 is 0 for each (NaN for an infinite or NaN x).
   const double zero = (A * 0.0 + Fn0 * 0.0 + dn * 0.0) + (Fs0.x() * 0.0 + Fs0.y() * 0.0 + Fs0.z() * 0.0) +
                       (ds.x() * 0.0 + ds.y() * 0.0 + ds.z() * 0.0);
   if (!(zero == 0.0)) fail(IJ_E_NONFINITE, "run: area, force or displacement increment of the subcontact");
   if (A < 0.0) fail(IJ_E_STATE, "run: the subcontact area must be >= 0, got " + text_of(A));
-  if (A == 0.0) {  // a degenerate subcontact carries no force and defines no stress: the relation's
-                   // own state waits for the next call with an area
-    s->normal_force_inc_ = -Fn0;
-    s->shear_force_inc_ = Fs0 * -1.0;
-    s->normal_force_ = 0.0;
-    s->shear_force_ = DVect3(0.0, 0.0, 0.0);
-    s->dnop_ = 0.0;
-    std::uint32_t bits = s->state_;
-    if (bits & slip_now) bits |= slip_past;
-    if (bits & tension_now) bits |= tension_past;
-    s->state_ = bits & ~(slip_now | tension_now);
-    return;
-  }
+}
 
-  // The relation's shear stress tau is along -Fs (Itasca's force opposes the
-  // displacement). Basis of the plane of tau and ds: the 3D form is
-  // isotropic, so any such basis gives the same vectors.
-  const DVect3 t0 = divided(Fs0, -A);
+// A degenerate subcontact (area 0) carries no force and defines no stress:
+// the relation's own state waits for the next call with an area.
+void release(State *s) {
+  s->normal_force_inc_ = -s->normal_force_;
+  s->shear_force_inc_ = s->shear_force_ * -1.0;
+  s->normal_force_ = 0.0;
+  s->shear_force_ = DVect3(0.0, 0.0, 0.0);
+  s->dnop_ = 0.0;
+  s->state_ = rolled_over(s->state_);
+}
+
+// The plane of the shear stress tau and the shear increment ds, in which the
+// relation steps: the 3D form is isotropic, so any such basis gives the same
+// vectors.
+struct ShearPlane {
+  DVect3 e1;    // along tau (along ds if there is no shear stress)
+  DVect3 e2;    // across e1 in the plane of ds (0 if ds is along e1)
+  double tau1;  // |tau| along e1, Pa (0: no shear stress)
+  double d1;    // the increment along e1, m
+  double d2;    // and along e2, m
+};
+
+ShearPlane shear_plane(const DVect3 &t0, const DVect3 &ds) {
   const double tm = norm(t0), dm = norm(ds);
   // A shear stress whose square overflows (above ~1.3e154 Pa) is refused, as
   // a NaN is: the relation's moduli square it (the core would integrate on
@@ -386,64 +398,94 @@ void JModelInfillJoint::run(Dim dim, State *s) {
   const double d1 = ds | e1;
   const DVect3 across = ds - e1 * d1;
   const double am = norm(across);
-  const DVect3 e2 = am > 1e-14 * dm ? divided(across, am) : DVect3(0.0, 0.0, 0.0);
-  const double d2 = am > 1e-14 * dm ? am : 0.0;
+  const bool sideways = am > 1e-14 * dm;
+  return {e1, sideways ? divided(across, am) : DVect3(0.0, 0.0, 0.0), no_shear ? 0.0 : tm, d1, sideways ? am : 0.0};
+}
 
+// dnop_ as Itasca's models: the whole increment dn, except on the call that
+// separates a closed joint: the part before separation.
+double dnop_of(double dn, double start_opening, double opening) {
+  if (start_opening == 0.0 && opening > 0.0 && dn > 0.0) return std::min(dn, std::max(0.0, dn - opening));
+  return dn;
+}
+
+// The host's state j brought into the relation's domain (m's) where it may
+// lie outside; returns ij_state3d_project's bits (0: left as it was).
+std::uint32_t projected_into_domain(const ij_model *m, double inside_t, ij_state3d &j) {
+  // Certainly inside (Adopted::inside_t): what ij_state3d_project would
+  // leave unchanged (tau2 = gamma = 0, tm >= 0; tm < inside_t sigma with
+  // sigma finite makes tm finite and sigma > 0).
+  const bool inside = j.opening == 0.0 && j.tau1 < inside_t * j.sigma && j.sigma <= DBL_MAX && j.u * 0.0 == 0.0;
+  std::uint32_t projected = 0;
+  if (!inside)
+    if (const int rc = ij_state3d_project(m, &j, &projected); failed(rc)) fail(rc, "run: host state");
+  return projected;
+}
+
+// The state bits after a run() call: the last call's rolled over, then this
+// call's slip and tension (the relation's or the projection's).
+std::uint32_t state_after(std::uint32_t bits, std::uint32_t flags, std::uint32_t projected) {
+  bits = rolled_over(bits);
+  if ((flags & IJ_FLAG_SLIDING) || (projected & IJ_PROJECT_LINE)) bits |= JModelInfillJoint::slip_now;
+  if ((flags & IJ_FLAG_OPEN) || (projected & IJ_PROJECT_TENSION)) bits |= JModelInfillJoint::tension_now;
+  return bits;
+}
+}  // namespace
+
+void JModelInfillJoint::track_energy(const ij_state3d &j, double A, const DVect3 &Fs_start, const DVect3 &Fs1,
+                                     const DVect3 &ds) {
+  energy_on_ = true;
+  if (j.flags & IJ_FLAG_SLIDING) energy_[kwESlip - 1] -= (Fs_start + Fs1) * 0.5 | ds;
+  double P[4], M[4];
+  const double tau = std::hypot(j.tau1, j.tau2);
+  energy_[kwEStrainShear - 1] = 0.5 * A * tau * tau / adopted("G_gamma0");  // recoverable at G_gamma0
+  energy_[kwEStrainCompression - 1] = 0.0;
+  if (j.sigma > 0.0 && !failed(ij_moduli(adopted_->model, tau, j.sigma, P, M)))  // at N_u^- ~ sigma^n
+    energy_[kwEStrainCompression - 1] = A * j.sigma * j.sigma / ((2.0 - adopted("normal_exponent")) * M[3]);
+}
+
+void JModelInfillJoint::run(Dim dim, State *s) {
+  if (!s) fail(IJ_E_NULL, "run: no state");
+  JointModel::run(dim, s);  // initialize() after a property change
+  // Asked before the state is read: no values are live across the host's
+  // virtual call (a degenerate subcontact does not use it).
+  const bool energy = energy_on_ || s->trackEnergy();
+  check_subcontact(*s);
+  if (s->area_ == 0.0) {
+    release(s);
+    return;
+  }
+  const double A = s->area_, Fn0 = s->normal_force_, dn = s->normal_disp_inc_;
+  const DVect3 Fs0 = s->shear_force_, ds = s->shear_disp_inc_;
+  // The relation's shear stress tau is along -Fs (Itasca's force opposes the
+  // displacement that built it).
+  const ShearPlane p = shear_plane(divided(Fs0, -A), ds);
   ij_state3d j;
   std::memset(&j, 0, sizeof j);
-  j.tau1 = no_shear ? 0.0 : tm;
+  j.tau1 = p.tau1;
   j.sigma = Fn0 / A;
   j.u = u_;
   j.opening = opening_;
   j.slide = slide_;
   j.flags = flags_;
-  std::uint32_t projected = 0;
-  // Certainly inside (Adopted::inside_t): what ij_state3d_project would
-  // leave unchanged (tau2 = gamma = 0, tm >= 0; tm < inside_t sigma with
-  // sigma finite makes tm finite and sigma > 0).
-  const bool inside = j.opening == 0.0 && j.tau1 < adopted_->inside_t * j.sigma && j.sigma <= DBL_MAX &&
-                      j.u * 0.0 == 0.0;
-  if (!inside)
-    if (const int rc = ij_state3d_project(adopted_->model, &j, &projected); failed(rc)) fail(rc, "run: host state");
+  const std::uint32_t projected = projected_into_domain(adopted_->model, adopted_->inside_t, j);
   const double start_tau1 = j.tau1, start_sigma = j.sigma, start_opening = j.opening;
-  if (d1 != 0.0 || d2 != 0.0 || dn != 0.0) {
-    if (const int rc = ij_step3d(adopted_->model, &j, d1, d2, -dn, adopted_->tol); failed(rc)) fail(rc, "run: step");
+  if (p.d1 != 0.0 || p.d2 != 0.0 || dn != 0.0) {
+    if (const int rc = ij_step3d(adopted_->model, &j, p.d1, p.d2, -dn, adopted_->tol); failed(rc))
+      fail(rc, "run: step");
   } else {
     j.flags = j.opening > 0.0 ? static_cast<std::uint32_t>(IJ_FLAG_OPEN) : 0u;  // no displacement: no slip in this call
   }
-
-  const DVect3 Fs1 = (e1 * j.tau1 + e2 * j.tau2) * (-A);
+  const DVect3 Fs1 = (p.e1 * j.tau1 + p.e2 * j.tau2) * (-A);
   const double Fn1 = j.sigma * A;
-  // dnop_ as Itasca's models: the whole increment, except on the call that
-  // separates a closed joint: the part before separation.
-  double dnop = dn;
-  if (start_opening == 0.0 && j.opening > 0.0 && dn > 0.0) dnop = std::min(dn, std::max(0.0, dn - j.opening));
-
-  std::uint32_t bits = s->state_;
-  if (bits & slip_now) bits |= slip_past;
-  if (bits & tension_now) bits |= tension_past;
-  bits &= ~(slip_now | tension_now);
-  if ((j.flags & IJ_FLAG_SLIDING) || (projected & IJ_PROJECT_LINE)) bits |= slip_now;
-  if ((j.flags & IJ_FLAG_OPEN) || (projected & IJ_PROJECT_TENSION)) bits |= tension_now;
-
-  if (energy) {
-    energy_on_ = true;
-    const DVect3 Fs_start = e1 * (-A * start_tau1);
-    if (j.flags & IJ_FLAG_SLIDING) energy_[kwESlip - 1] -= (Fs_start + Fs1) * 0.5 | ds;
-    double P[4], M[4];
-    const double tau = std::hypot(j.tau1, j.tau2);
-    energy_[kwEStrainShear - 1] = 0.5 * A * tau * tau / adopted("G_gamma0");  // recoverable at G_gamma0
-    energy_[kwEStrainCompression - 1] = 0.0;
-    if (j.sigma > 0.0 && !failed(ij_moduli(adopted_->model, tau, j.sigma, P, M)))  // at N_u^- ~ sigma^n
-      energy_[kwEStrainCompression - 1] = A * j.sigma * j.sigma / ((2.0 - adopted("normal_exponent")) * M[3]);
-  }
+  if (energy) track_energy(j, A, p.e1 * (-A * start_tau1), Fs1, ds);
 
   s->normal_force_inc_ = Fn1 - Fn0;
   s->shear_force_inc_ = Fs1 - Fs0;
   s->normal_force_ = Fn1;
   s->shear_force_ = Fs1;
-  s->dnop_ = dnop;
-  s->state_ = bits;
+  s->dnop_ = dnop_of(dn, start_opening, j.opening);
+  s->state_ = state_after(s->state_, j.flags, projected);
   u_ = j.u;
   opening_ = j.opening;
   slide_ = j.slide;

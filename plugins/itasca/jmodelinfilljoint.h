@@ -118,6 +118,10 @@ class JModelInfillJoint : public JointModel {
   double adopted(const char *name) const;      // a property of the set in use
   double bound_value(const char *name) const;  // as given if usable (finite, > 0), else in use
   double normal_bound(double sigma) const;     // getMaxNormalStiffness at sigma* = sigma
+  /// run()'s energies after the step to j on area A (m^2): the slip work of
+  /// the shear force from Fs_start to Fs1 (N) along ds (m) added, the strain
+  /// energies (J) set.
+  void track_energy(const ij_state3d &j, double A, const DVect3 &Fs_start, const DVect3 &Fs1, const DVect3 &ds);
 };
 
 }  // namespace jmodels
