@@ -64,8 +64,8 @@ std::string exported_name(std::string file) {
 }
 
 // ---- interface: exports, names, properties, stiffness, scaling, energies ----------
-int interface(const Plugin &plug, const std::string &file) {
-  JointModel *proto = plug.instance();
+// The exports, the names and the properties of the prototype.
+void interface_names(const Plugin &plug, const std::string &file, JointModel *proto) {
   check(plug.name() == exported_name(file) && narrow(proto->getName()) == "infilljoint",
         "getName: the file's stem \"" + exported_name(file) + "\" (export), L\"infilljoint\" (model, the name users assign)");
   check(plug.minor() == proto->getMinorVersion(), "extern getMinorVersion equals the model's");
@@ -86,19 +86,20 @@ int interface(const Plugin &plug, const std::string &file) {
   const std::string e = thrown([&] { set(*proto, "N_u0", NaN); });
   check(has(e, IJ_E_PARAMETER) && get(*proto, "N_u0") == 2e10, "NaN property: exception with IJ_E_PARAMETER's text, value kept");
   std::printf("    (%s)\n", e.c_str());
+}
 
-  // stiffness for the time step on a fresh clone that never ran
-  JointModel *fresh = proto->clone();
-  const JointModel &cf = *fresh;
+// The stiffness for the time step of a fresh clone that never ran.
+void interface_stiffness(const JointModel &cf) {
   const double kn = cf.getMaxNormalStiffness(), ks = cf.getMaxShearStiffness();
   double kn_ref, ks_ref;
   gershgorin(0.0, 1e6, kn_ref, ks_ref);
   check(std::isfinite(kn) && std::isfinite(ks) && kn >= kn_ref && ks >= ks_ref && ks >= 3.8e9 && kn >= 2.7 * 2e10,
         "fresh clone: max stiffnesses finite, >= the moduli at sigma_ref, >= G_gamma0 and N_u^-");
   std::printf("    kn %.4g Pa/m (moduli bound %.4g), ks %.4g Pa/m (%.4g)\n", kn, kn_ref, ks, ks_ref);
+}
 
-  // properties one at a time, any order: phi_c = 30 before phi = 35
-  Contact c(*proto, A, 1e4, DVect3(0, 0, 0));
+// Properties one at a time, any order: phi_c = 30 before phi = 35; an invalid set refused at run.
+void interface_property_order(Contact &c) {
   set(*c.model, "phi_c_deg", 30.0);
   set(*c.model, "phi_deg", 35.0);
   check(thrown([&] { c.run(DVect3(1e-6, 0, 0), 0.0); }).empty(), "phi_c_deg = 30 then phi_deg = 35: runs");
@@ -113,13 +114,15 @@ int interface(const Plugin &plug, const std::string &file) {
   std::printf("    (%s)\n", bad.c_str());
   set(*c.model, "phi_c_deg", 20.0);
   check(thrown([&] { c.run(DVect3(1e-6, 0, 0), 0.0); }).empty(), "set fixed: the next cycle runs");
+}
 
+void interface_shared_sets(const JointModel &proto) {
   // Sub-contacts given equal sets share one adopted set (the plugin's
   // registry); each still runs the set it was given: p30 and q30 alike bit
   // for bit, r40 (adopted between them) stiffer in shear.
   {
-    Contact p30(*proto, A, 5e6 * A, DVect3(0, 0, 0)), r40(*proto, A, 5e6 * A, DVect3(0, 0, 0)),
-        q30(*proto, A, 5e6 * A, DVect3(0, 0, 0));
+    Contact p30(proto, A, 5e6 * A, DVect3(0, 0, 0)), r40(proto, A, 5e6 * A, DVect3(0, 0, 0)),
+        q30(proto, A, 5e6 * A, DVect3(0, 0, 0));
     set(*p30.model, "phi_deg", 30.0);
     set(*r40.model, "phi_deg", 40.0);
     set(*q30.model, "phi_deg", 30.0);
@@ -131,8 +134,10 @@ int interface(const Plugin &plug, const std::string &file) {
           "equal sets on different sub-contacts: the same bits; the set adopted between them (phi 40) its own path");
     std::printf("    (tau/sigma after 4 mm: %.6f at phi 30, %.6f at phi 40)\n", x30, x40);
   }
+}
 
-  // factor of safety: tan(phi) and tan(phi_c) scaled
+// The factor of safety, with tan(phi) and tan(phi_c) scaled.
+void interface_scaling(Contact &c) {
   check(c.model->supportsPropertyScaling() && supports_ratio(*c.model), "supports scaling and the ratio");
   c.s.shear_force_ = DVect3(0, 0.1 * c.s.normal_force_, 0);  // inside the scaled cone too
   const double r0 = strength_ratio(*c.model, c.s);
@@ -144,9 +149,11 @@ int interface(const Plugin &plug, const std::string &file) {
   check(std::fabs(strength_ratio(*c.model, c.s) - 0.5 * r0) < 1e-12 * r0, "the ratio halves with them (after the next cycle)");
   c.s.normal_force_ = -1.0;
   check(strength_ratio(*c.model, c.s) == 0.0, "ratio 0 without compression");
+}
 
-  // energies: slip on the line at constant stress; recoverable strain energies
-  Contact w(*proto, A, 1e4, DVect3(-tphi * 1e4, 0, 0));
+// Energies: slip on the line at constant stress; recoverable strain energies.
+void interface_energies(const JointModel &proto) {
+  Contact w(proto, A, 1e4, DVect3(-tphi * 1e4, 0, 0));
   w.model->activateEnergy();
   const int n = 100;
   for (int k = 0; k < n; ++k) w.run(DVect3(1e-6, 0, 0), 0.0);
@@ -160,8 +167,12 @@ int interface(const Plugin &plug, const std::string &file) {
             w.model->getEnergy(JointModel::kwEStrainTension) == 0.0 && !w.model->getEnergyAccumulate(JointModel::kwEStrainShear),
         "strain energies: 0.5 A tau^2 / G_gamma0, A sigma^2 / ((2 - n) N_u^-), tension 0");
   std::printf("    energies (J): slip %.6g, strain-shear %.6g, strain-compression %.6g\n", slip, es, ec);
+}
+
+// UDEC's run(2, ...), isBonded, and properties that make a time-step stiffness infinite.
+void interface_hosts(const JointModel &proto) {
   // UDEC calls run(2, ...) with the shear along one axis: the same relation
-  Contact u2(*proto, A, 1e4, DVect3(0, 0, 0)), u3(*proto, A, 1e4, DVect3(0, 0, 0));
+  Contact u2(proto, A, 1e4, DVect3(0, 0, 0)), u3(proto, A, 1e4, DVect3(0, 0, 0));
   bool same2d = true;
   for (int k = 0; k < 200; ++k) {
     for (Contact *c : {&u2, &u3}) {
@@ -175,7 +186,7 @@ int interface(const Plugin &plug, const std::string &file) {
   check(same2d, "run(2, ...) (UDEC) = run(3, ...) for a shear along x; the force stays on the axis");
   // isBonded: never (no tension, no cohesion), closed or open
   {
-    Contact b(*proto, A, 1e4, DVect3(0, 0, 0));
+    Contact b(proto, A, 1e4, DVect3(0, 0, 0));
     b.run(DVect3(1e-6, 0, 0), -1e-7);
     const bool closed = b.model->isBonded(b.s);
     b.run(DVect3(0, 0, 0), 1e-3);
@@ -184,7 +195,7 @@ int interface(const Plugin &plug, const std::string &file) {
   // a property that makes a time-step stiffness infinite is refused at setProperty, the value kept
   for (const auto &bad : {std::make_pair("N_gamma_dil", DBL_MAX), std::make_pair("sigma_ref", 5e-324),
                           std::make_pair("N_u0", DBL_MAX)}) {
-    JointModel *m = proto->clone();
+    JointModel *m = proto.clone();
     const double before = get(*m, bad.first);
     const std::string e = thrown([&] { set(*m, bad.first, bad.second); });
     const double kn = m->getMaxNormalStiffness(), ks = m->getMaxShearStiffness();
@@ -193,7 +204,20 @@ int interface(const Plugin &plug, const std::string &file) {
           std::string(bad.first) + " = " + (bad.second > 1.0 ? "DBL_MAX" : "5e-324") + ": refused at setProperty (infinite stiffness), value kept");
     m->destroy();
   }
-  std::printf("    (%s)\n", thrown([&] { JointModel *m = proto->clone(); set(*m, "N_gamma_dil", DBL_MAX); }).c_str());
+  std::printf("    (%s)\n", thrown([&] { JointModel *m = proto.clone(); set(*m, "N_gamma_dil", DBL_MAX); }).c_str());
+}
+
+int interface(const Plugin &plug, const std::string &file) {
+  JointModel *proto = plug.instance();
+  interface_names(plug, file, proto);
+  JointModel *fresh = proto->clone();
+  interface_stiffness(*fresh);
+  Contact c(*proto, A, 1e4, DVect3(0, 0, 0));
+  interface_property_order(c);
+  interface_shared_sets(*proto);
+  interface_scaling(c);
+  interface_energies(*proto);
+  interface_hosts(*proto);
   fresh->destroy();
   proto->destroy();
   return failures;
@@ -331,31 +355,37 @@ int shear_paths(const Plugin &plug) {
 }
 
 // ---- states: host forces outside the cone, tension, NaN, bits --------------------------
-int host_states(const Plugin &plug) {
-  JointModel *proto = plug.instance();
-  const double Fn = 1e4;
-  auto inside = [&](const Contact &c) {
-    return std::isfinite(c.s.normal_force_) && c.s.normal_force_ >= 0.0 &&
-           c.s.shear_force_.mag() <= tphi * c.s.normal_force_ * (1.0 + 1e-12);
-  };
-  auto moves_on = [&](Contact &c) {
-    bool ok = true;
-    for (int k = 0; k < 10; ++k) {
-      const double F0 = c.s.normal_force_;
-      const DVect3 S0 = c.s.shear_force_;
-      ok = ok && thrown([&] { c.run(DVect3(2e-6, 1e-6, 0), -1e-7); }).empty() && inside(c) &&
-           (c.s.normal_force_ != F0 || !(c.s.shear_force_ == S0));
-    }
-    return ok;
-  };
+// The subcontact's forces in the relation's domain: finite compression, |Fs| within the cone.
+bool inside(const Contact &c) {
+  return std::isfinite(c.s.normal_force_) && c.s.normal_force_ >= 0.0 &&
+         c.s.shear_force_.mag() <= tphi * c.s.normal_force_ * (1.0 + 1e-12);
+}
+
+// Not frozen: ten more cycles run, stay inside and move the forces.
+bool moves_on(Contact &c) {
+  bool ok = true;
+  for (int k = 0; k < 10; ++k) {
+    const double F0 = c.s.normal_force_;
+    const DVect3 S0 = c.s.shear_force_;
+    ok = ok && thrown([&] { c.run(DVect3(2e-6, 1e-6, 0), -1e-7); }).empty() && inside(c) &&
+         (c.s.normal_force_ != F0 || !(c.s.shear_force_ == S0));
+  }
+  return ok;
+}
+
+const double Fn_states = 1e4;  // the normal force of the states checks, N
+
+// Host forces outside the relation's domain are projected onto it and the subcontact moves on.
+void states_projected(const JointModel &proto) {
+  const double Fn = Fn_states;
   {
-    Contact c(*proto, A, Fn, DVect3(-(tphi * Fn + 1e-7), 0, 0));  // 1e-7 N above the line
+    Contact c(proto, A, Fn, DVect3(-(tphi * Fn + 1e-7), 0, 0));  // 1e-7 N above the line
     const std::string e = thrown([&] { c.run(DVect3(1e-7, 0, 0), 0.0); });
     check(e.empty() && inside(c) && (c.s.state_ & slip_now), "shear force 1e-7 N above the line: projected, slip-n, no exception");
     check(moves_on(c), "  and not frozen: the next cycles move");
   }
   {
-    Contact c(*proto, A, Fn, DVect3(-0.36 * Fn, -0.48 * Fn, 0));  // in situ tau/sigma = 0.6
+    Contact c(proto, A, Fn, DVect3(-0.36 * Fn, -0.48 * Fn, 0));  // in situ tau/sigma = 0.6
     c.run(DVect3(0, 0, 0), 0.0);
     const DVect3 F = c.s.shear_force_;
     check(inside(c) && std::fabs(F.mag() - tphi * Fn) < 1e-9 * Fn && std::fabs(F.y() / F.x() - 0.48 / 0.36) < 1e-12 &&
@@ -364,7 +394,7 @@ int host_states(const Plugin &plug) {
     check(moves_on(c), "  and not frozen");
   }
   {
-    Contact c(*proto, A, -1e-6, DVect3(0.3, 0, 0));  // tension
+    Contact c(proto, A, -1e-6, DVect3(0.3, 0, 0));  // tension
     const std::string e = thrown([&] { c.run(DVect3(0, 0, 0), 0.0); });
     check(e.empty() && c.s.normal_force_ == 0.0 && c.s.shear_force_.mag() == 0.0 && (c.s.state_ & tension_now),
           "tension -1e-6 N: open (forces 0), tension-n, no exception");
@@ -372,20 +402,25 @@ int host_states(const Plugin &plug) {
     check(c.s.normal_force_ > 0.0 && moves_on(c), "  closing re-engages; not frozen");
   }
   {  // zero increments still validate
-    Contact c(*proto, A, Fn, DVect3(0, 0, 0));
+    Contact c(proto, A, Fn, DVect3(0, 0, 0));
     c.s.normal_force_ = -5.0;
     c.run(DVect3(0, 0, 0), 0.0);
     check(c.s.normal_force_ == 0.0 && (c.s.state_ & tension_now), "zero increments: a host tension is still projected");
   }
+}
+
+// Degenerate subcontacts: a subnormal or zero area, an increment whose square overflows.
+void states_degenerate(const JointModel &proto) {
+  const double Fn = Fn_states;
   {  // a subnormal area with zero forces: sigma = tau = 0, no 0 * (1 / A) = NaN
-    Contact c(*proto, 5e-324, 0.0, DVect3(0, 0, 0));
+    Contact c(proto, 5e-324, 0.0, DVect3(0, 0, 0));
     const std::string e = thrown([&] { c.run(DVect3(1e-6, 0, 0), -1e-7); });
     check(e.empty() && std::isfinite(c.s.normal_force_) && c.s.normal_force_ >= 0.0 && std::isfinite(c.s.shear_force_.x()),
           "area 5e-324, zero forces: runs (no exception), finite forces");
     if (!e.empty()) std::printf("    (%s)\n", e.c_str());
   }
   {  // a shear increment whose square overflows (|ds| = 2e154): not dropped as if it were 0
-    Contact c(*proto, A, Fn, DVect3(-0.2 * Fn, 0, 0)), zero(*proto, A, Fn, DVect3(-0.2 * Fn, 0, 0));
+    Contact c(proto, A, Fn, DVect3(-0.2 * Fn, 0, 0)), zero(proto, A, Fn, DVect3(-0.2 * Fn, 0, 0));
     const std::string e = thrown([&] { c.run(DVect3(2e154, 0, 0), 0.0); });
     zero.run(DVect3(0, 0, 0), 0.0);
     const bool dropped = e.empty() && Snapshot(c.s) == Snapshot(zero.s);
@@ -393,7 +428,7 @@ int host_states(const Plugin &plug) {
     std::printf("    (2e154: %s)\n", e.empty() ? "ran" : e.c_str());
   }
   {  // a zero-area subcontact: no exception, no force, the relation's state kept for later calls
-    Contact c(*proto, A, Fn, DVect3(-0.2 * Fn, 0, 0)), twin(*proto, A, Fn, DVect3(-0.2 * Fn, 0, 0));
+    Contact c(proto, A, Fn, DVect3(-0.2 * Fn, 0, 0)), twin(proto, A, Fn, DVect3(-0.2 * Fn, 0, 0));
     c.run(DVect3(1e-6, 0, 0), -1e-7);
     twin.run(DVect3(1e-6, 0, 0), -1e-7);
     c.s.area_ = 0.0;
@@ -410,7 +445,11 @@ int host_states(const Plugin &plug) {
     check(c.s.normal_force_ == twin.s.normal_force_ && (c.s.shear_force_ - twin.s.shear_force_).mag() == 0.0,
           "  area back: the call continues as if the zero-area call had not happened");
   }
-  // NaN and infinite inputs: an exception with the status text, State unchanged, next cycle normal
+}
+
+// NaN and infinite inputs: an exception with the status text, State unchanged, next cycle normal.
+void states_nonfinite(const JointModel &proto) {
+  const double Fn = Fn_states;
   struct Bad { const char *what; void (*spoil)(HostState &); int code; };
   const Bad bad[] = {
       {"area NaN", [](HostState &s) { s.area_ = NaN; }, IJ_E_NONFINITE},
@@ -423,7 +462,7 @@ int host_states(const Plugin &plug) {
       {"normal force NaN, zero increments", [](HostState &s) { s.normal_force_ = NaN; s.normal_disp_inc_ = 0; s.shear_disp_inc_ = DVect3(0, 0, 0); }, IJ_E_NONFINITE},
   };
   for (const Bad &b : bad) {
-    Contact c(*proto, A, Fn, DVect3(-0.2 * Fn, 0, 0));
+    Contact c(proto, A, Fn, DVect3(-0.2 * Fn, 0, 0));
     c.run(DVect3(1e-6, 0, 0), -1e-7);
     HostState good = c.s;
     c.s.shear_disp_inc_ = DVect3(1e-6, 0, 0);
@@ -438,8 +477,13 @@ int host_states(const Plugin &plug) {
     check(has(e, b.code) && unchanged && next.empty() && inside(c),
           std::string(b.what) + ": exception with the status text, State unchanged, next cycle normal");
   }
+}
+
+// The state bits: "now" of the last call becomes "past".
+void states_bits(const JointModel &proto) {
+  const double Fn = Fn_states;
   {  // state bits now -> past
-    Contact c(*proto, A, Fn, DVect3(-tphi * Fn, 0, 0));
+    Contact c(proto, A, Fn, DVect3(-tphi * Fn, 0, 0));
     c.run(DVect3(1e-6, 0, 0), 0.0);
     const bool now = (c.s.state_ & slip_now) && !(c.s.state_ & slip_past);
     c.run(DVect3(0, 0, 0), 0.0);
@@ -449,6 +493,14 @@ int host_states(const Plugin &plug) {
     c.run(DVect3(0, 0, 0), -2e-3);
     check(open && !(c.s.state_ & tension_now) && (c.s.state_ & tension_past) && (c.s.state_ & slip_past), "bits: tension-n, then tension-p");
   }
+}
+
+int host_states(const Plugin &plug) {
+  JointModel *proto = plug.instance();
+  states_projected(*proto);
+  states_degenerate(*proto);
+  states_nonfinite(*proto);
+  states_bits(*proto);
   proto->destroy();
   return failures;
 }

@@ -120,25 +120,27 @@ HostState fresh_state(double area) {
   return s;
 }
 
-}  // namespace
+// The loading of the two subcontacts, as 3DEC makes them: shear along x, and along a diagonal.
+const double A = 0.01;         // subcontact area, m^2
+const double dn_close = -2e-6;  // closing increment, m
+const double dg = 2e-5;         // shear increment, m
+const DVect3 ex(1.0, 0.0, 0.0), ed = DVect3(1.0, 1.0, 0.0) * (1.0 / std::sqrt(2.0));
+const DVect3 zero(0.0, 0.0, 0.0);
 
-int main(int argc, char **argv) {
-  if (argc != 2) {
-    std::printf("usage: %s path/to/libjmodelinfilljoint007.so\n", argv[0]);
-    return 2;
-  }
-  void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-  if (!lib) {
-    std::printf("FAIL dlopen: %s\n", dlerror());
-    return 1;
-  }
+struct Subcontacts {
+  JointModel *cx, *cd;  // shear along ex, along ed
+  HostState sx, sd;
+};
+
+// The plugin's exports and names; the prototype model (nullptr if an export is missing).
+JointModel *exported_model(void *lib) {
   auto get_name = reinterpret_cast<const char *(*)()>(dlsym(lib, "getName"));
   auto get_major = reinterpret_cast<unsigned (*)()>(dlsym(lib, "getMajorVersion"));
   auto get_minor = reinterpret_cast<unsigned (*)()>(dlsym(lib, "getMinorVersion"));
   auto create = reinterpret_cast<void *(*)()>(dlsym(lib, "createInstance"));
   if (!get_name || !get_major || !get_minor || !create) {
     std::printf("FAIL exports getName/getMajorVersion/getMinorVersion/createInstance\n");
-    return 1;
+    return nullptr;
   }
   check(std::string(get_name()) == "jmodelinfilljoint", "extern getName: the DLL's stem, as Itasca's examples");
   check(get_major() == JointModel::getMajorVersion(), "extern getMajorVersion = interface", get_major(), JointModel::getMajorVersion());
@@ -146,9 +148,13 @@ int main(int argc, char **argv) {
   check(proto->getName() == L"infilljoint", "getName");
   check(get_minor() == proto->getMinorVersion(), "extern getMinorVersion = model's", get_minor(), proto->getMinorVersion());
   check(proto->getStates() == L"slip-n,tension-n,slip-p,tension-p", "getStates");
+  return proto;
+}
 
-  // Properties: every one read and written back as a Double Variant; then
-  // phi_c before phi (the order a script may use), phi as an Int Variant.
+// Properties: every one read and written back as a Double Variant; then
+// phi_c before phi (the order a script may use), phi as an Int Variant.
+// Returns tan(phi) of the set.
+double set_properties(JointModel *proto) {
   const UInt i_phi = property_index(*proto, L"PHI_DEG"), i_phic = property_index(*proto, L"phi_c_deg");
   const UInt i_tol = property_index(*proto, L"tolerance");
   check(i_phi && i_phic && i_tol, "property names phi_deg, phi_c_deg, tolerance", i_phi, i_phic);
@@ -159,77 +165,76 @@ int main(int argc, char **argv) {
   check(proto->getProperty(i_phic).toDouble() == 30.0, "phi_c_deg", proto->getProperty(i_phic).toDouble());
   check(!proto->isValid(3), "setProperty invalidates (base class)");
   check(property_index(*proto, L"Friction") == i_phi, "friction: a synonym of phi_deg", property_index(*proto, L"friction"));
-  const double tan_phi = std::tan(35.0 * std::atan(1.0) / 45.0);
+  return std::tan(35.0 * std::atan(1.0) / 45.0);
+}
 
-  // Two subcontacts, as 3DEC makes them: shear along x, and along a diagonal.
-  JointModel *cx = proto->clone(), *cd = proto->clone();
-  const double kn_max = cd->getMaxNormalStiffness(), ks_max = cd->getMaxShearStiffness();
-  check(std::isfinite(kn_max) && kn_max > 0.0, "getMaxNormalStiffness > 0 on a fresh clone", kn_max);
-  check(std::isfinite(ks_max) && ks_max > 0.0, "getMaxShearStiffness > 0 on a fresh clone", ks_max);
-  const double A = 0.01;  // m^2
-  HostState sx = fresh_state(A), sd = fresh_state(A);
-  const DVect3 ex(1.0, 0.0, 0.0), ed = DVect3(1.0, 1.0, 0.0) * (1.0 / std::sqrt(2.0));
-  const DVect3 zero(0.0, 0.0, 0.0);
-
-  // Virgin closure: closing increments (< 0) must build compression (> 0).
-  const double dn_close = -2e-6;
+// Virgin closure: closing increments (< 0) must build compression (> 0).
+void closure(Subcontacts &c) {
+  HostState &sd = c.sd;
   for (int k = 0; k < 50; ++k) {
     const double fn0 = sd.normal_force_;
-    check(cycle(cx, sx, dn_close, zero), "closure run (x)");
-    check(cycle(cd, sd, dn_close, zero), "closure run (diagonal)");
-    check(cd->isValid(3), "run initialized the model (base class)");
+    check(cycle(c.cx, c.sx, dn_close, zero), "closure run (x)");
+    check(cycle(c.cd, sd, dn_close, zero), "closure run (diagonal)");
+    check(c.cd->isValid(3), "run initialized the model (base class)");
     check(sd.normal_force_inc_ > 0.0, "closure: normal force increment > 0 for a closing increment", sd.normal_force_inc_);
     check(sd.normal_force_ >= 0.0, "closure: normal force >= 0", sd.normal_force_);
     check(sd.normal_force_ - fn0 == sd.normal_force_inc_, "closure: normal_force_ updated by the increment", sd.normal_force_ - fn0, sd.normal_force_inc_);
-    check(sd.normal_force_inc_ <= cd->getMaxNormalStiffness() * A * std::fabs(dn_close) * (1 + 1e-12),
-          "closure: |dFn| <= getMaxNormalStiffness() A |dn|", sd.normal_force_inc_, cd->getMaxNormalStiffness() * A * std::fabs(dn_close));
+    check(sd.normal_force_inc_ <= c.cd->getMaxNormalStiffness() * A * std::fabs(dn_close) * (1 + 1e-12),
+          "closure: |dFn| <= getMaxNormalStiffness() A |dn|", sd.normal_force_inc_, c.cd->getMaxNormalStiffness() * A * std::fabs(dn_close));
     check(sd.shear_force_.mag() == 0.0 && sd.shear_force_inc_.mag() == 0.0, "closure: no shear force", sd.shear_force_.mag());
     check(std::isfinite(sd.dnop_), "closure: dnop_ written", sd.dnop_);
   }
   std::printf("after closure: sigma = %.6g Pa (u = %.3g m)\n", sd.normal_force_ / A, -sd.normal_disp_);
-  check(sd.normal_force_ == sx.normal_force_, "closure: both subcontacts equal", sd.normal_force_, sx.normal_force_);
+  check(sd.normal_force_ == c.sx.normal_force_, "closure: both subcontacts equal", sd.normal_force_, c.sx.normal_force_);
+}
 
-  // CND shear (normal displacement held) in steps of 20 um to 6 mm.
-  const double dg = 2e-5;
+// NaN from the host: an exception, the State untouched, and the next
+// cycle as if the bad one had never happened (a twin that skipped it).
+void nan_from_host(JointModel *proto, Subcontacts &c) {
+  HostState &sd = c.sd;
+  JointModel *twin = proto->clone();
+  twin->copy(c.cd);
+  HostState st = sd;
+  for (int bad = 0; bad < 2; ++bad) {
+    sd.normal_disp_inc_ = bad == 0 ? qnan : 0.0;
+    sd.shear_disp_inc_ = bad == 0 ? ed * dg : DVect3(qnan, 0.0, 0.0);
+    sd.normal_force_inc_ = 1.0;
+    sd.shear_force_inc_ = DVect3(1.0, 2.0, 3.0);
+    sd.dnop_ = 4.0;
+    const std::vector<unsigned char> before = bytes(sd);
+    bool threw = false;
+    try {
+      c.cd->run(3, &sd);
+    } catch (const std::exception &e) {
+      threw = true;
+      if (bad == 0) std::printf("NaN normal_disp_inc_ -> std::exception: %s\n", e.what());
+    }
+    check(threw, bad == 0 ? "NaN normal_disp_inc_ throws" : "NaN shear_disp_inc_ throws");
+    check(bytes(sd) == before, "State unchanged after the exception");
+  }
+  sd.normal_disp_inc_ = 0.0;
+  sd.shear_disp_inc_ = zero;
+  check(cycle(c.cd, sd, 0.0, ed * dg), "next cycle after the NaN runs");
+  check(cycle(twin, st, 0.0, ed * dg), "twin cycle");
+  check(bytes(sd) == bytes(st), "after the NaN: identical to the twin that never saw it");
+  twin->destroy();
+}
+
+// CND shear (normal displacement held) in steps of 20 um to 6 mm, a NaN from the host half way.
+void cnd_shear(JointModel *proto, Subcontacts &c, double tan_phi, double ks_max) {
+  HostState &sd = c.sd, &sx = c.sx;
   const int n_shear = 300;
   double tau_max = 0.0;
   bool slipped = false;
   for (int k = 0; k < n_shear; ++k) {
     const DVect3 fs0 = sd.shear_force_;
     if (k == 150) {
-      // NaN from the host: an exception, the State untouched, and the next
-      // cycle as if the bad one had never happened (a twin that skipped it).
-      JointModel *twin = proto->clone();
-      twin->copy(cd);
-      HostState st = sd;
-      for (int bad = 0; bad < 2; ++bad) {
-        sd.normal_disp_inc_ = bad == 0 ? qnan : 0.0;
-        sd.shear_disp_inc_ = bad == 0 ? ed * dg : DVect3(qnan, 0.0, 0.0);
-        sd.normal_force_inc_ = 1.0;
-        sd.shear_force_inc_ = DVect3(1.0, 2.0, 3.0);
-        sd.dnop_ = 4.0;
-        const std::vector<unsigned char> before = bytes(sd);
-        bool threw = false;
-        try {
-          cd->run(3, &sd);
-        } catch (const std::exception &e) {
-          threw = true;
-          if (bad == 0) std::printf("NaN normal_disp_inc_ -> std::exception: %s\n", e.what());
-        }
-        check(threw, bad == 0 ? "NaN normal_disp_inc_ throws" : "NaN shear_disp_inc_ throws");
-        check(bytes(sd) == before, "State unchanged after the exception");
-      }
-      sd.normal_disp_inc_ = 0.0;
-      sd.shear_disp_inc_ = zero;
-      check(cycle(cd, sd, 0.0, ed * dg), "next cycle after the NaN runs");
-      check(cycle(twin, st, 0.0, ed * dg), "twin cycle");
-      check(bytes(sd) == bytes(st), "after the NaN: identical to the twin that never saw it");
-      twin->destroy();
-      check(cycle(cx, sx, 0.0, ex * dg), "shear run (x)");
+      nan_from_host(proto, c);
+      check(cycle(c.cx, sx, 0.0, ex * dg), "shear run (x)");
       continue;
     }
-    check(cycle(cx, sx, 0.0, ex * dg), "shear run (x)");
-    check(cycle(cd, sd, 0.0, ed * dg), "shear run (diagonal)");
+    check(cycle(c.cx, sx, 0.0, ex * dg), "shear run (x)");
+    check(cycle(c.cd, sd, 0.0, ed * dg), "shear run (diagonal)");
     const DVect3 fs = sd.shear_force_, ds = sd.shear_disp_inc_;
     const double f = fs.mag();
     tau_max = std::max(tau_max, f / A);
@@ -253,13 +258,16 @@ int main(int argc, char **argv) {
   std::printf("after CND shear to %.3g m: sigma = %.6g Pa, tau = %.6g Pa (max %.6g Pa), state %u\n",
               sd.shear_disp_.mag(), sd.normal_force_ / A, sd.shear_force_.mag() / A, tau_max, sd.state_);
   check(tau_max > 0.0, "CND: shear stress built", tau_max);
+}
 
-  // Opening: increments > 0 until the joint separates and beyond.
+// Opening: increments > 0 until the joint separates and beyond.
+void opening(Subcontacts &c, double tan_phi) {
+  HostState &sd = c.sd;
   const double dn_open = 2e-6;
   bool separated = false;
   for (int k = 0; k < 200; ++k) {
     const double fn0 = sd.normal_force_;
-    check(cycle(cd, sd, dn_open, zero), "opening run");
+    check(cycle(c.cd, sd, dn_open, zero), "opening run");
     check(sd.normal_force_ >= 0.0, "opening: normal force >= 0", sd.normal_force_);
     check(sd.dnop_ >= 0.0 && sd.dnop_ <= dn_open, "opening: dnop_ in [0, normal_disp_inc_]", sd.dnop_, dn_open);
     check(sd.normal_force_inc_ <= 0.0, "opening: normal force increment <= 0 for an opening increment", sd.normal_force_inc_);
@@ -273,9 +281,12 @@ int main(int argc, char **argv) {
   }
   check(separated, "opening: the joint separated");
   check(sd.normal_force_ == 0.0 && sd.shear_force_.mag() == 0.0, "open joint: no force", sd.normal_force_, sd.shear_force_.mag());
+}
 
-  // Host forces outside the domain (over the cone; in tension): no
-  // exception, brought back in, flagged, and the contact goes on.
+// Host forces outside the domain (over the cone; in tension): no
+// exception, brought back in, flagged, and the contact goes on. Then, not
+// asserted, a degenerate subcontact (area 0), as the host might hand over.
+void host_forces(JointModel *proto, double tan_phi) {
   for (int kind = 0; kind < 2; ++kind) {
     JointModel *c = proto->clone();
     HostState s = fresh_state(A);
@@ -292,7 +303,6 @@ int main(int argc, char **argv) {
     c->destroy();
   }
   {
-    // Not asserted: a degenerate subcontact (area 0), as the host might hand over.
     JointModel *c = proto->clone();
     HostState s = fresh_state(0.0);
     std::string err;
@@ -300,9 +310,33 @@ int main(int argc, char **argv) {
     std::printf("area_ = 0: %s %s\n", ok ? "runs" : "throws:", err.c_str());
     c->destroy();
   }
+}
 
-  cx->destroy();
-  cd->destroy();
+}  // namespace
+
+int main(int argc, char **argv) {
+  if (argc != 2) {
+    std::printf("usage: %s path/to/libjmodelinfilljoint007.so\n", argv[0]);
+    return 2;
+  }
+  void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+  if (!lib) {
+    std::printf("FAIL dlopen: %s\n", dlerror());
+    return 1;
+  }
+  JointModel *proto = exported_model(lib);
+  if (!proto) return 1;
+  const double tan_phi = set_properties(proto);
+  Subcontacts c{proto->clone(), proto->clone(), fresh_state(A), fresh_state(A)};
+  const double kn_max = c.cd->getMaxNormalStiffness(), ks_max = c.cd->getMaxShearStiffness();
+  check(std::isfinite(kn_max) && kn_max > 0.0, "getMaxNormalStiffness > 0 on a fresh clone", kn_max);
+  check(std::isfinite(ks_max) && ks_max > 0.0, "getMaxShearStiffness > 0 on a fresh clone", ks_max);
+  closure(c);
+  cnd_shear(proto, c, tan_phi, ks_max);
+  opening(c, tan_phi);
+  host_forces(proto, tan_phi);
+  c.cx->destroy();
+  c.cd->destroy();
   proto->destroy();
   std::printf("%s: %d failure(s)\n", failures ? "FAILED" : "passed", failures);
   return failures ? 1 : 0;
