@@ -49,14 +49,16 @@ def _stoppable(main):
     return run
 
 
-@_stoppable
-def main(argv=None) -> int:
-    """Exit code 0 done, 1 LIGGGHTS failed, 2 refused (one line naming the
-    option or file and the rule) or LIGGGHTS missing, 128 + N stopped by
-    signal N (SIGHUP, SIGINT, SIGTERM)."""
-    argv = list(sys.argv[1:] if argv is None else argv)
+def _parser() -> Parser:
+    """`infilljoint dem`'s parser: one sub-command per _add_* below."""
     ap = Parser(prog="infilljoint dem", description="LIGGGHTS companion deck of the joint model")
     sub = ap.add_subparsers(dest="cmd", required=True)
+    for add in (_add_run, _add_check, _add_tune, _add_ensemble, _add_collect):
+        add(sub)
+    return ap
+
+
+def _add_run(sub) -> None:
     r = sub.add_parser("run", help="prepare the sample and run all loading paths")
     r.add_argument("--out", default="dem_out", help="output folder (CSV, JSON)")
     r.add_argument("--np", type=int, default=None, help="MPI processes per LIGGGHTS run (>= 1; default "
@@ -82,6 +84,9 @@ def main(argv=None) -> int:
                         "sample settings differ) and replace its outputs")
     r.add_argument("--force", action="store_true",
                    help="replace the outputs of an earlier run in --out (files the run did not write stay)")
+
+
+def _add_check(sub) -> None:
     k = sub.add_parser("check", help="without DIR: check that LIGGGHTS and the deck are "
                                      "usable; with DIR: the macro figures of each data "
                                      "folder beside the paper's DEM")
@@ -90,6 +95,9 @@ def main(argv=None) -> int:
                    help="also each leg of DIR2 against the same leg of DIR (the validation "
                         "measure: between two seeds, the DEM's own scatter), and DIR's "
                         "rate-check noise in the same measure")
+
+
+def _add_tune(sub) -> None:
     t = sub.add_parser("tune", help="micro-parameter study and micro-calibration on small "
                                     "samples (writes OUT/tune.json and OUT/tune.md)")
     t.add_argument("--target", default="paper", help="figures to fit (paper: the paper's DEM)")
@@ -101,6 +109,9 @@ def main(argv=None) -> int:
                         "(repeatable; replaces the default space; tuples with commas)")
     t.add_argument("--force", action="store_true",
                    help="replace tune.json and tune.md of an earlier tune in --out (run folders are never replaced)")
+
+
+def _add_ensemble(sub) -> None:
     e = sub.add_parser("ensemble", help="one deck, several seeds on Dask (a LocalCluster or --scheduler): "
                                          "each seed's dem run and the seed mean and spread of every leg")
     e.add_argument("--seeds", required=True, metavar="A-B[,C]", help="seeds, e.g. 1-8 or 1,3,5 (at least 2)")
@@ -115,51 +126,76 @@ def main(argv=None) -> int:
                                                                   "else the committed deck's)")
     e.add_argument("--smoke", action="store_true", help="the smoke deck (CI)")
     e.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE")
+
+
+def _add_collect(sub) -> None:
     c = sub.add_parser("collect", help="rebuild CSV/JSON from OUT/work of a run")
     c.add_argument("--out", default="dem_out")
     c.add_argument("--force", action="store_true", help="also replace plan files not in the old index.json")
-    a = ap.parse_args(argv)
+
+
+@_stoppable
+def main(argv=None) -> int:
+    """Exit code 0 done, 1 LIGGGHTS failed, 2 refused (one line naming the
+    option or file and the rule) or LIGGGHTS missing, 128 + N stopped by
+    signal N (SIGHUP, SIGINT, SIGTERM)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    a = _parser().parse_args(argv)
+    commands = {"check": _cmd_check, "tune": _cmd_tune, "collect": _cmd_collect, "ensemble": _cmd_ensemble,
+                "run": _cmd_run}
     try:
-        if a.cmd == "check":
-            if not a.dirs:
-                return check()
-            for d in a.dirs + ([a.against] if a.against else []):
-                require_input(d, "--against" if d == a.against else "DIR", folder=True)
-            for d in a.dirs:
-                fig = macro_figures(d)
-                print(table(fig, f"{d} (score {score(fig):.2f})"))
-                if a.against:
-                    from . import scatter
-                    print(scatter.table(scatter.leg_differences(d, a.against), d, a.against))
-            return 0
-        if a.cmd == "tune":
-            from .tune import tune
-            tune(Path(a.out), space=_space(a.space), particles=a.particles, jobs=a.jobs,
-                 target=a.target, force=a.force)
-            return 0
-        if a.cmd == "collect":
-            return recollect(Path(a.out), force=a.force)
-        if a.cmd == "ensemble":
-            from .ensemble import ensemble
-            return ensemble(a.seeds, a.out, scheduler=a.scheduler, np_procs=a.np, jobs=a.jobs,
-                            workers=a.workers, config=a.config, smoke=a.smoke, sets=a.set)
-        if a.config and a.smoke:
-            raise Refusal("--config, --smoke: one or the other (the file holds every setting)")
-        cfg, recorded = read_settings(a.config) if a.config else (
-            Config.smoke_config() if a.smoke else Config(), {})
-        if a.seed is not None:
-            cfg.seed = a.seed
-        if a.particles is not None:
-            cfg.n_particles = a.particles
-        for item in a.set:
-            cfg.set_field(item)
-        return run_all(cfg, Path(a.out), np_procs=recorded.get("np", 1) if a.np is None else a.np,
-                       jobs=recorded.get("jobs", 1) if a.jobs is None else a.jobs,
-                       keep_work=a.keep_work, quiet=a.quiet, resume=a.resume,
-                       only_branches=a.only.split(",") if a.only else recorded.get("only"), force=a.force)
+        return commands[a.cmd](a)
     except (Refusal, ValueError, OSError) as e:   # OSError: a missing file, a read-only --out, a full disk
         print(f"infilljoint dem {a.cmd}: refused: {e}", file=sys.stderr)
         return 2
     except LiggghtsError as e:
         print(f"infilljoint dem {a.cmd}: error: {e}", file=sys.stderr)
         return 1
+
+
+def _cmd_check(a) -> int:
+    if not a.dirs:
+        return check()
+    for d in a.dirs + ([a.against] if a.against else []):
+        require_input(d, "--against" if d == a.against else "DIR", folder=True)
+    for d in a.dirs:
+        fig = macro_figures(d)
+        print(table(fig, f"{d} (score {score(fig):.2f})"))
+        if a.against:
+            from . import scatter
+            print(scatter.table(scatter.leg_differences(d, a.against), d, a.against))
+    return 0
+
+
+def _cmd_tune(a) -> int:
+    from .tune import tune
+    tune(Path(a.out), space=_space(a.space), particles=a.particles, jobs=a.jobs,
+         target=a.target, force=a.force)
+    return 0
+
+
+def _cmd_collect(a) -> int:
+    return recollect(Path(a.out), force=a.force)
+
+
+def _cmd_ensemble(a) -> int:
+    from .ensemble import ensemble
+    return ensemble(a.seeds, a.out, scheduler=a.scheduler, np_procs=a.np, jobs=a.jobs,
+                    workers=a.workers, config=a.config, smoke=a.smoke, sets=a.set)
+
+
+def _cmd_run(a) -> int:
+    if a.config and a.smoke:
+        raise Refusal("--config, --smoke: one or the other (the file holds every setting)")
+    cfg, recorded = read_settings(a.config) if a.config else (
+        Config.smoke_config() if a.smoke else Config(), {})
+    if a.seed is not None:
+        cfg.seed = a.seed
+    if a.particles is not None:
+        cfg.n_particles = a.particles
+    for item in a.set:
+        cfg.set_field(item)
+    return run_all(cfg, Path(a.out), np_procs=recorded.get("np", 1) if a.np is None else a.np,
+                   jobs=recorded.get("jobs", 1) if a.jobs is None else a.jobs,
+                   keep_work=a.keep_work, quiet=a.quiet, resume=a.resume,
+                   only_branches=a.only.split(",") if a.only else recorded.get("only"), force=a.force)

@@ -212,7 +212,7 @@ def run_seed(cmd: list, log: str, stop: str | None = None) -> dict:
         event = Event(stop)
     Path(log).parent.mkdir(parents=True, exist_ok=True)
     argv = [sys.executable, "-c", _EXEC_WITH_PDEATHSIG] + list(cmd) if sys.platform.startswith("linux") else cmd
-    with open(log, "ab") as f:
+    with Path(log).open("ab") as f:
         proc = subprocess.Popen(argv, stdout=f, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                 start_new_session=True)
     try:
@@ -397,8 +397,8 @@ def write_mean(out: Path, seeds: list) -> list:
 
 # ------------------------------------------------------------------ main
 
-def ensemble(seeds_text: str, out, scheduler=None, np_procs=1, jobs=1, workers=None, config=None,
-             smoke=False, sets=()) -> int:
+def ensemble(seeds_text: str, out, *, scheduler=None, np_procs=1, jobs=1,  # noqa: PLR0913  (dem ensemble's options)
+             workers=None, config=None, smoke=False, sets=()) -> int:
     """Runs the seeds (those not finished yet) and writes the mean.
 
     Parameters
@@ -441,14 +441,7 @@ def ensemble(seeds_text: str, out, scheduler=None, np_procs=1, jobs=1, workers=N
         replace(cfg, seed=seeds[0]), {"np": np_procs, "jobs": jobs},
         "the settings of every seed of this ensemble (infilljoint dem ensemble); seed: each seed's own"))
     t0 = time.time()
-    results = {s: {"rc": 0, "reused": True} for s in seeds if seed_finished(out / f"seed{s}", replace(cfg, seed=s))}
-    for s in results:
-        print(f"[seed {s}] finished earlier: kept ({out / f'seed{s}'})", flush=True)
-    for s in seeds:
-        other = s not in results and other_settings(out / f"seed{s}", replace(cfg, seed=s))
-        if other:
-            results[s] = {"rc": 2, "error": other}
-            print(f"[seed {s}] FAILED: {other}", flush=True)
+    results = _earlier_results(out, cfg, seeds)
     todo = [s for s in seeds if s not in results]
     code = 0
     try:
@@ -489,3 +482,17 @@ def ensemble(seeds_text: str, out, scheduler=None, np_procs=1, jobs=1, workers=N
               "command re-runs the failed ones", file=sys.stderr)
         return 1
     return 0
+
+
+def _earlier_results(out: Path, cfg, seeds: list) -> dict:
+    """{seed: result} of the seeds not to run: finished earlier with cfg (kept)
+    or holding other settings (failed, rc 2); one line each."""
+    results = {s: {"rc": 0, "reused": True} for s in seeds if seed_finished(out / f"seed{s}", replace(cfg, seed=s))}
+    for s in results:
+        print(f"[seed {s}] finished earlier: kept ({out / f'seed{s}'})", flush=True)
+    for s in seeds:
+        other = s not in results and other_settings(out / f"seed{s}", replace(cfg, seed=s))
+        if other:
+            results[s] = {"rc": 2, "error": other}
+            print(f"[seed {s}] FAILED: {other}", flush=True)
+    return results

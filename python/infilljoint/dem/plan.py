@@ -52,46 +52,86 @@ def build_plan(cfg: Config, dv: dict, H: float, lam: float = 1.0, only=None, gai
     function of sigma0 (Pa) giving the servo gains {"kp", "ki"} of the CNL/CNS
     legs from it (`servo.loading_gains`); without it the legs use the gains
     the driver is given (the preparation's)."""
+    pl = _Planner(cfg, dv["d_mean"], H, 1e-3 / lam, gains)
+    s = cfg.cns_sigma0
+    branches = [pl.virgin()]
+    for s0 in cfg.sigma0_list:
+        first = s0 == s  # the branches the CTD-after-shear legs start from
+        branches.append(pl.shear_branch("CND", 0, s0, [cfg.cnd_ctd_gamma] if first else []))
+        branches.append(pl.shear_branch("CNL", 1, s0, list(cfg.cnl_stops) if first else []))
+    branches += [pl.cns_branch(s, K) for K in cfg.cns_K]
+    branches += [pl.ctd_after_cnl(s, g) for g in cfg.cnl_stops if g < cfg.gamma_max]
+    if cfg.cnd_ctd_gamma < cfg.gamma_max:
+        branches.append(pl.ctd_after_cnd(s, cfg.cnd_ctd_gamma))
+    # shear reversal from cns_sigma0: validation legs (one file per leg, gamma not monotonic)
+    for kind, K in [("CND", None), ("CNL", None)] + [("CNS", K) for K in cfg.reversal_cns_K]:
+        if cfg.reversal_gammas:
+            branches.append(_reversal_branch(cfg, kind, K, s, pl.mm, pl.v_shear(s),
+                                             pl.leg_gains(s) if kind != "CND" else {}))
+    branches.append(pl.rate_check(s))
+    if only == "virgin":
+        branches = branches[:1]
+    elif only == "rest":
+        branches = branches[1:]
+    return branches, {"v_comp": pl.v_comp,
+                      "v_shear": {f"{x:g}": pl.v_shear(x) for x in
+                                  sorted(set(list(cfg.sigma0_list) + [s]))}}
 
-    def leg_gains(s_MPa):
-        if gains is None:
-            return {}
-        g = gains(s_MPa * 1e6)
-        return {"kp": g["kp"], "ki": g["ki"]}
 
-    rho = cfg.density
-    d = dv["d_mean"]
+@dataclass
+class _Planner:
+    """The branches of `build_plan`: cfg's legs on a gouge of thickness H
+    (m), d_mean the mean grain diameter (m), mm one paper millimetre in DEM
+    metres, gains the servo gains of a sigma0 (Pa) or None."""
+    cfg: Config
+    d_mean: float
+    H: float
+    mm: float
+    gains: object = None
 
-    def v_shear(sig_MPa):
+    def v_shear(self, sig_MPa):
+        """The shear velocity (m/s) at sigma0 from the target inertial number."""
+        cfg = self.cfg
         # the loose gouge needs a slower shear at low stress to stay quasi-static
         low = cfg.inertial_number_low > 0 and sig_MPa <= cfg.low_stress_MPa
         I = cfg.inertial_number_low if low else cfg.inertial_number
-        gdot = I / (d * math.sqrt(rho / (sig_MPa * 1e6)))
-        return gdot * H
+        gdot = I / (self.d_mean * math.sqrt(cfg.density / (sig_MPa * 1e6)))
+        return gdot * self.H
 
-    v_comp = cfg.ctd_rate_factor * v_shear(1.0)
-    mm = 1e-3 / lam          # one paper millimetre in DEM metres
-    gmax = cfg.gamma_max * mm
-    branches = []
-    virgin = Branch("virgin", "virgin.restart")
-    sig_targets = sorted(set(list(cfg.sigma0_list) + [cfg.cns_sigma0]))
-    part = 0
-    for s in sig_targets:
-        virgin.legs.append(Leg("ctd_virgin_load", "CTD",
-                               dict(dir=1, sig_stop=s * 1e6, v_comp=v_comp),
-                               restart_out=f"s_{sig_tag(s)}.restart", part=part))
-        part += 1
-    if cfg.ctd_max > sig_targets[-1]:
-        virgin.legs.append(Leg("ctd_virgin_load", "CTD",
-                               dict(dir=1, sig_stop=cfg.ctd_max * 1e6, v_comp=v_comp),
-                               part=part))
-    virgin.legs.append(Leg("ctd_virgin_unload", "CTD",
-                           dict(dir=-1, sig_stop=cfg.ctd_unload_to * 1e6, v_comp=v_comp)))
-    branches.append(virgin)
+    @property
+    def v_comp(self):
+        """The CTD legs' velocity (m/s)."""
+        return self.cfg.ctd_rate_factor * self.v_shear(1.0)
 
-    def shear_branch(kind, servo, s, stops):
+    def leg_gains(self, s_MPa):
+        if self.gains is None:
+            return {}
+        g = self.gains(s_MPa * 1e6)
+        return {"kp": g["kp"], "ki": g["ki"]}
+
+    def virgin(self) -> Branch:
+        """The virgin CTD: loading with a restart at each sigma0, then unloading."""
+        cfg, v_comp = self.cfg, self.v_comp
+        virgin = Branch("virgin", "virgin.restart")
+        sig_targets = sorted(set(list(cfg.sigma0_list) + [cfg.cns_sigma0]))
+        part = 0
+        for s in sig_targets:
+            virgin.legs.append(Leg("ctd_virgin_load", "CTD",
+                                   dict(dir=1, sig_stop=s * 1e6, v_comp=v_comp),
+                                   restart_out=f"s_{sig_tag(s)}.restart", part=part))
+            part += 1
+        if cfg.ctd_max > sig_targets[-1]:
+            virgin.legs.append(Leg("ctd_virgin_load", "CTD",
+                                   dict(dir=1, sig_stop=cfg.ctd_max * 1e6, v_comp=v_comp),
+                                   part=part))
+        virgin.legs.append(Leg("ctd_virgin_unload", "CTD",
+                               dict(dir=-1, sig_stop=cfg.ctd_unload_to * 1e6, v_comp=v_comp)))
+        return virgin
+
+    def shear_branch(self, kind, servo, s, stops):
         """A CND or CNL shear from sigma0 = s to gamma_max, pausing (and
         saving a restart) at each stop below it."""
+        cfg = self.cfg
         st = sig_tag(s)
         tag = f"{kind.lower()}_{st}"
         b = Branch(tag, f"s_{st}.restart", after="virgin")
@@ -99,71 +139,60 @@ def build_plan(cfg: Config, dv: dict, H: float, lam: float = 1.0, only=None, gai
         for k, g in enumerate(g_list):
             b.legs.append(Leg(tag, kind,
                               dict(servo=servo, k_cns=0.0, sig0=s * 1e6,
-                                   v_shear=v_shear(s), gam_stop=g * mm,
-                                   **(leg_gains(s) if servo else {})),
+                                   v_shear=self.v_shear(s), gam_stop=g * self.mm,
+                                   **(self.leg_gains(s) if servo else {})),
                               restart_out=(f"{tag}_g{g:g}.restart"
                                            if g != cfg.gamma_max else None),
                               part=k))
         return b
 
-    for s in cfg.sigma0_list:
-        first = s == cfg.cns_sigma0  # the branches the CTD-after-shear legs start from
-        branches.append(shear_branch("CND", 0, s, [cfg.cnd_ctd_gamma] if first else []))
-        branches.append(shear_branch("CNL", 1, s, list(cfg.cnl_stops) if first else []))
-    s = cfg.cns_sigma0
-    st = sig_tag(s)
-    for K in cfg.cns_K:
+    def cns_branch(self, s, K) -> Branch:
+        """A CNS shear of stiffness K (MPa/mm) from sigma0 = s to gamma_max."""
+        st = sig_tag(s)
         b = Branch(f"cns_{st}_K{K:g}", f"s_{st}.restart", after="virgin")
         b.legs.append(Leg(f"cns_{st}_K{K:g}", "CNS",
-                          dict(servo=1, k_cns=K * 1e6 / mm, sig0=s * 1e6,
-                               v_shear=v_shear(s), gam_stop=gmax, K_MPa_mm=K, **leg_gains(s))))
-        branches.append(b)
-    # CTD after CNL shears
-    for g in cfg.cnl_stops:
-        if g >= cfg.gamma_max:
-            continue
+                          dict(servo=1, k_cns=K * 1e6 / self.mm, sig0=s * 1e6,
+                               v_shear=self.v_shear(s), gam_stop=self.cfg.gamma_max * self.mm, K_MPa_mm=K,
+                               **self.leg_gains(s))))
+        return b
+
+    def ctd_after_cnl(self, s, g) -> Branch:
+        """CTD unloading then reloading after the CNL shear at sigma0 = s stopped at gamma g."""
+        cfg, st = self.cfg, sig_tag(s)
         b = Branch(f"ctd_after_cnl_{st}_gamma{g:g}", f"cnl_{st}_g{g:g}.restart",
                    after=f"cnl_{st}")
         stem = f"ctd_after_cnl_{st}_gamma{g:g}"
         b.legs.append(Leg(stem + "_unload", "CTD",
                           dict(dir=-1, sig_stop=cfg.ctd_after_unload_frac * s * 1e6,
-                               v_comp=v_comp)))
+                               v_comp=self.v_comp)))
         b.legs.append(Leg(stem + "_reload", "CTD",
                           dict(dir=1, sig_stop=cfg.ctd_after_load_to * 1e6,
-                               v_comp=v_comp)))
-        branches.append(b)
-    # CND shear then loading CTD then unloading CTD
-    g = cfg.cnd_ctd_gamma
-    if g < cfg.gamma_max:
+                               v_comp=self.v_comp)))
+        return b
+
+    def ctd_after_cnd(self, s, g) -> Branch:
+        """CND shear (to gamma g, from sigma0 = s) then loading CTD then unloading CTD."""
+        cfg, st = self.cfg, sig_tag(s)
         stem = f"ctd_after_cnd_{st}_gamma{g:g}"
         b = Branch(stem, f"cnd_{st}_g{g:g}.restart", after=f"cnd_{st}")
         # the CND has raised sigma already: load by a factor (negative target)
         b.legs.append(Leg(stem + "_load", "CTD",
                           dict(dir=1, sig_stop=-cfg.ctd_after_cnd_load_factor,
-                               v_comp=v_comp)))
+                               v_comp=self.v_comp)))
         b.legs.append(Leg(stem + "_unload", "CTD",
                           dict(dir=-1, sig_stop=cfg.ctd_after_unload_frac * s * 1e6,
-                               v_comp=v_comp)))
-        branches.append(b)
-    # shear reversal from cns_sigma0: validation legs (one file per leg, gamma not monotonic)
-    for kind, K in [("CND", None), ("CNL", None)] + [("CNS", K) for K in cfg.reversal_cns_K]:
-        if cfg.reversal_gammas:
-            branches.append(_reversal_branch(cfg, kind, K, s, mm, v_shear(s),
-                                             leg_gains(s) if kind != "CND" else {}))
-    # rate check: the same CNL at half the shear rate
-    b = Branch(f"ratecheck_cnl_{st}_half", f"s_{st}.restart", after="virgin")
-    b.legs.append(Leg(f"ratecheck_cnl_{st}_halfrate", "CNL",
-                      dict(servo=1, k_cns=0.0, sig0=s * 1e6,
-                           v_shear=0.5 * v_shear(s),
-                           gam_stop=cfg.rate_check_gamma * mm, **leg_gains(s))))
-    branches.append(b)
-    if only == "virgin":
-        branches = branches[:1]
-    elif only == "rest":
-        branches = branches[1:]
-    return branches, {"v_comp": v_comp,
-                      "v_shear": {f"{x:g}": v_shear(x) for x in
-                                  sorted(set(list(cfg.sigma0_list) + [s]))}}
+                               v_comp=self.v_comp)))
+        return b
+
+    def rate_check(self, s) -> Branch:
+        """Rate check: the same CNL at half the shear rate."""
+        st = sig_tag(s)
+        b = Branch(f"ratecheck_cnl_{st}_half", f"s_{st}.restart", after="virgin")
+        b.legs.append(Leg(f"ratecheck_cnl_{st}_halfrate", "CNL",
+                          dict(servo=1, k_cns=0.0, sig0=s * 1e6,
+                               v_shear=0.5 * self.v_shear(s),
+                               gam_stop=self.cfg.rate_check_gamma * self.mm, **self.leg_gains(s))))
+        return b
 
 
 def _reversal_branch(cfg, kind, K, s, mm, v, gains):

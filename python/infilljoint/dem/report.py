@@ -32,11 +32,11 @@ def rest_report(work: Path):
     for scr in sorted(work.glob("br_*.screen")):
         text = scr.read_text(errors="replace")
         before = {m[0]: (float(m[1]), float(m[2])) for m in pat0.findall(text)}
-        for name, t1, s1 in pat1.findall(text):
+        for name, t1_text, s1_text in pat1.findall(text):
             if name not in before:
                 continue
             t0, s0 = before[name]
-            t1, s1 = float(t1), float(s1)
+            t1, s1 = float(t1_text), float(s1_text)
             leg, _, part = name.partition(":")
             r = {"tau_before_MPa": t0 / 1e6, "tau_after_MPa": t1 / 1e6,
                  "sigma_before_MPa": s0 / 1e6, "sigma_after_MPa": s1 / 1e6,
@@ -65,8 +65,19 @@ def rest_report(work: Path):
 
 
 def quasi_static_report(cfg, dv, H, series, work=None):
-    rep = {}
-    # servo tracking on CNL / CNS legs (averaged rows, after the first 5%)
+    rep = {"servo_tracking": _servo_tracking(series), "cnd_u_drift": _cnd_u_drift(series),
+           "rest": rest_report(work) if work is not None else {},
+           "inertial_number": _inertial_numbers(cfg, dv, H, series)}
+    rate = _rate_halving(cfg, series)
+    if rate:
+        rep["rate_halving"] = rate
+    rep.update(_virgin_ctd(series))
+    rep["friction"] = _friction(series)
+    return rep
+
+
+def _servo_tracking(series) -> dict:
+    """Servo tracking on CNL / CNS legs (averaged rows, after the first 5%)."""
     track = {}
     for name, (A, E, info) in series.items():
         kind = info["legs"][0].kind
@@ -81,25 +92,23 @@ def quasi_static_report(cfg, dv, H, series, work=None):
                            "rms_rel_error": float(np.sqrt(np.mean(rel ** 2))),
                            "mean_rel_error": float(np.mean((sig[sel] - tgt[sel])
                                                            / np.maximum(tgt[sel], 1.0)))}
-    rep["servo_tracking"] = track
-    # CND: drift of u
-    drift = {}
-    for name, (A, _E, info) in series.items():
-        if info["legs"][0].kind == "CND":
-            drift[name] = {"u_drift_mm": float(np.max(np.abs(A[:, 1] - A[0, 1])) * 1e3)}
-    rep["cnd_u_drift"] = drift
-    rep["rest"] = rest_report(work) if work is not None else {}
-    # inertial numbers
+    return track
+
+
+def _cnd_u_drift(series) -> dict:
+    """CND: drift of u."""
+    return {name: {"u_drift_mm": float(np.max(np.abs(A[:, 1] - A[0, 1])) * 1e3)}
+            for name, (A, _E, info) in series.items() if info["legs"][0].kind == "CND"}
+
+
+def _inertial_numbers(cfg, dv, H, series) -> dict:
+    """Inertial numbers of each leg, at its median and its low stress."""
     I = {}
     d = dv["d_mean"]
     for name, (A, _E, info) in series.items():
         leg = info["legs"][0]
-        if leg.kind == "CTD":
-            v = leg.params["v_comp"]
-            rate = v / H
-        else:
-            v = leg.params["v_shear"]
-            rate = v / H
+        v = leg.params["v_comp"] if leg.kind == "CTD" else leg.params["v_shear"]
+        rate = v / H
         sig = A[:, 3]
         sig_ref = max(np.median(sig[sig > 0]) if np.any(sig > 0) else 0, 1.0)
         smin = max(np.percentile(sig, 5), 1.0) if leg.kind != "CTD" else \
@@ -107,41 +116,52 @@ def quasi_static_report(cfg, dv, H, series, work=None):
         I[name] = {"rate_1_per_s": rate,
                    "I_median": rate * d * math.sqrt(cfg.density / sig_ref),
                    "I_max": rate * d * math.sqrt(cfg.density / smin)}
-    rep["inertial_number"] = I
-    # rate check
+    return I
+
+
+def _rate_halving(cfg, series):
+    """Rate check: the CNL at cns_sigma0 against the same at half the rate (None without both)."""
     st = sig_tag(cfg.cns_sigma0)
     a = series.get(f"cnl_{st}")
     b = series.get(f"ratecheck_cnl_{st}_halfrate")
-    if a and b:
-        A, B = a[0], b[0]
-        gmax = min(A[:, 0].max(), B[:, 0].max())
-        g = np.linspace(0.1 * gmax, gmax, 50)
-        ta = np.interp(g, A[:, 0], A[:, 2])
-        tb = np.interp(g, B[:, 0], B[:, 2])
-        ua = np.interp(g, A[:, 0], A[:, 1])
-        ub = np.interp(g, B[:, 0], B[:, 1])
-        sig0 = cfg.cns_sigma0 * 1e6
-        rep["rate_halving"] = {
-            "path": f"cnl_{st}", "gamma_range_mm": [0.1 * gmax * 1e3, gmax * 1e3],
-            "max_dtau_over_sigma0": float(np.max(np.abs(ta - tb)) / sig0),
-            "rms_dtau_over_sigma0": float(np.sqrt(np.mean((ta - tb) ** 2)) / sig0),
-            "max_du_mm": float(np.max(np.abs(ua - ub)) * 1e3),
-            "u_range_mm": float((ua.max() - ua.min()) * 1e3)}
-    # virgin CTD: sigma at the paper's u values
+    if not (a and b):
+        return None
+    A, B = a[0], b[0]
+    gmax = min(A[:, 0].max(), B[:, 0].max())
+    g = np.linspace(0.1 * gmax, gmax, 50)
+    ta = np.interp(g, A[:, 0], A[:, 2])
+    tb = np.interp(g, B[:, 0], B[:, 2])
+    ua = np.interp(g, A[:, 0], A[:, 1])
+    ub = np.interp(g, B[:, 0], B[:, 1])
+    sig0 = cfg.cns_sigma0 * 1e6
+    return {
+        "path": f"cnl_{st}", "gamma_range_mm": [0.1 * gmax * 1e3, gmax * 1e3],
+        "max_dtau_over_sigma0": float(np.max(np.abs(ta - tb)) / sig0),
+        "rms_dtau_over_sigma0": float(np.sqrt(np.mean((ta - tb) ** 2)) / sig0),
+        "max_du_mm": float(np.max(np.abs(ua - ub)) * 1e3),
+        "u_range_mm": float((ua.max() - ua.min()) * 1e3)}
+
+
+def _virgin_ctd(series) -> dict:
+    """Virgin CTD: sigma at the paper's u values, u at the paper's sigma values ({} without it)."""
     v = series.get("ctd_virgin_load")
-    if v:
-        A = v[0]
-        order = np.argsort(A[:, 1])
-        rep["virgin_ctd_sigma_at_u"] = {
-            f"{uu:g}": float(np.interp(uu * 1e-3, A[order, 1], A[order, 3]) / 1e6)
-            for uu in (0.07, 0.21, 0.35, 0.58)}
-        rep["virgin_ctd_u_at_sigma"] = {}
-        sig = A[:, 3]
-        for s in (1, 5, 10, 20):
-            idx = np.nonzero(sig >= s * 1e6)[0]
-            if len(idx):
-                rep["virgin_ctd_u_at_sigma"][str(s)] = float(A[idx[0], 1] * 1e3)
-    # friction angles
+    if not v:
+        return {}
+    A = v[0]
+    order = np.argsort(A[:, 1])
+    out = {"virgin_ctd_sigma_at_u": {
+        f"{uu:g}": float(np.interp(uu * 1e-3, A[order, 1], A[order, 3]) / 1e6)
+        for uu in (0.07, 0.21, 0.35, 0.58)}, "virgin_ctd_u_at_sigma": {}}
+    sig = A[:, 3]
+    for s in (1, 5, 10, 20):
+        idx = np.nonzero(sig >= s * 1e6)[0]
+        if len(idx):
+            out["virgin_ctd_u_at_sigma"][str(s)] = float(A[idx[0], 1] * 1e3)
+    return out
+
+
+def _friction(series) -> dict:
+    """Friction angles of the shear legs, and their contractant-dilatant transitions."""
     phis = {}
     for name, (A, _E, info) in series.items():
         kind = info["legs"][0].kind
@@ -167,8 +187,7 @@ def quasi_static_report(cfg, dv, H, series, work=None):
                     A[i, 2] / A[i, 3])))
                 entry["dilation_mm"] = float((A[i, 1] - A[-1, 1]) * 1e3)
             phis[name] = entry
-    rep["friction"] = phis
-    return rep
+    return phis
 
 
 def length_scale(cfg, A):
@@ -189,10 +208,7 @@ def length_scale(cfg, A):
         s_ref = float(sig.max())
         idx = [int(np.argmax(sig))]
     i = int(idx[0])
-    if i > 0:
-        u_dem = float(np.interp(s_ref, sig[i - 1:i + 1], A[i - 1:i + 1, 1]))
-    else:
-        u_dem = float(A[i, 1])
+    u_dem = float(np.interp(s_ref, sig[i - 1:i + 1], A[i - 1:i + 1, 1])) if i > 0 else float(A[i, 1])
     u_paper = paper_u_at(s_ref / 1e6) * 1e-3
     lam = u_paper / u_dem
     return lam, {"rule": f"virgin CTD: u = {u_paper * 1e3:.3g} mm at "

@@ -4,6 +4,7 @@ and every output file is checked (`preflight`) before LIGGGHTS starts."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import platform
@@ -13,7 +14,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import asdict
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 from ..outputs import Refusal, check_apart, check_folder, is_number, require_input, staged, taken, write_text
@@ -30,22 +31,22 @@ SAMPLE_RECORD = "sample.json"     # in OUT/work: the settings the prepared sampl
 SAMPLE_RESTARTS = ("released.restart", "virgin.restart")
 
 
-def _run_branches(exe, cfg, branches, work, common, gains, np_procs, jobs, quiet, times,
-                  resume, rerun: set):
+def _run_branches(req: _RunRequest, branches, common, gains, jobs, times, rerun: set):
     """Runs the branches; with `resume`, a branch an earlier run finished with
     the same driver is kept (its outputs are reused, its wall time from its files)
     unless the branch it starts from runs again (`rerun`: the names of the
     branches run, updated; its restart is then new)."""
+    cfg, work = req.cfg, req.work
     jl = []
     for b in branches:
-        if resume and b.after not in rerun and branch_finished(cfg, b, work, common, gains):
+        if req.reuse_branches and b.after not in rerun and branch_finished(cfg, b, work, common, gains):
             drv, scr = work / f"br_{b.name}.in", work / f"br_{b.name}.screen"
             times[b.name] = max(scr.stat().st_mtime - drv.stat().st_mtime, 0.0)
             print(f"[{b.name}] reusing the finished branch of the earlier run", flush=True)
             continue
         rerun.add(b.name)
         jl.append((b.name, write_branch_driver(cfg, b, work, common, gains), b.after))
-    run_jobs(exe, jl, work, np_procs, jobs, quiet, times)
+    run_jobs(req.exe, jl, work, req.np_procs, jobs, req.quiet, times)
 
 
 def _plan_outputs(cfg: Config):
@@ -153,7 +154,59 @@ def preflight(cfg: Config, out: Path, np_procs: int, jobs: int, resume: bool, on
                       "did not create (--resume continues that run, --force replaces)")
 
 
-def run_all(cfg: Config, out: Path, np_procs=1, jobs=1, keep_work=False,
+@dataclass(frozen=True)
+class _RunRequest:
+    """What `dem run` was asked for, checked (`preflight`), with the LIGGGHTS
+    it runs on: the arguments of `run_all` that every phase of the run reads."""
+    cfg: Config
+    out: Path
+    exe: str
+    version: str
+    deck: Path
+    np_procs: int = 1
+    jobs: int = 1
+    keep_work: bool = False
+    quiet: bool = False
+    resume: bool = False
+    only_branches: tuple | list | None = None
+
+    @property
+    def work(self) -> Path:
+        return self.out / "work"
+
+    @property
+    def reuse_branches(self) -> bool:
+        """A branch an earlier run finished is kept: --resume of the whole plan."""
+        return self.resume and not self.only_branches
+
+
+@dataclass
+class _Sample:
+    """The prepared sample: the generated packing (`smp`), the state after the
+    plates (`st`), gouge thickness H (m), plate area S (m^2), the released
+    cell's solid fraction (None: not reported), and how it was prepared."""
+    smp: dict
+    st: dict
+    H: float
+    S: float
+    phi_s: float | None
+    t_prep: float
+    reused: bool
+
+
+@dataclass
+class _Paths:
+    """The loading paths run: every branch of the plan, their wall times (s),
+    the length scale and the servo gains of the shear legs."""
+    branches: list
+    times: dict
+    lam: float
+    lam_info: dict
+    leg_gains: dict
+    pv: dict
+
+
+def run_all(cfg: Config, out: Path, *, np_procs=1, jobs=1, keep_work=False,  # noqa: PLR0913  (dem run's options)
             quiet=False, resume=False, only_branches=None, force=False):
     out = Path(out).absolute()
     preflight(cfg, out, np_procs, jobs, resume, only_branches, force)
@@ -162,54 +215,62 @@ def run_all(cfg: Config, out: Path, np_procs=1, jobs=1, keep_work=False,
         print(INSTALL_HINT, file=sys.stderr)
         return 2
     deck = deck_dir()
-    version = liggghts_version(exe)
+    req = _RunRequest(cfg, out, exe, liggghts_version(exe), deck, np_procs, jobs, keep_work, quiet, resume,
+                      only_branches)
     with owned_processes():
-        return _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume, only_branches)
+        return _run(req)
 
 
-def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume, only_branches):
-    work = out / "work"
+def _run(req: _RunRequest) -> int:
+    """The run's phases in order: sample, virgin CTD and the other paths, outputs."""
+    cfg, work = req.cfg, req.work
     work.mkdir(parents=True, exist_ok=True)
     t_start = time.time()
     dv = derived(cfg)
-    print(f"infilljoint dem: LIGGGHTS {version} ({exe}); {cfg.n_particles} particles, "
-          f"seed {cfg.seed}, dt {dv['dt']:.3g} s; output {out}", flush=True)
-    t_files = (work / "props.in").stat().st_mtime if (resume and (work / "props.in").exists()) else None
-    smp = generate_sample(cfg, work / "sample.data")
-    write_props(cfg, work)
-    if t_files is not None:
-        os.utime(work / "props.in", (t_files, t_files))
+    print(f"infilljoint dem: LIGGGHTS {req.version} ({req.exe}); {cfg.n_particles} particles, "
+          f"seed {cfg.seed}, dt {dv['dt']:.3g} s; output {req.out}", flush=True)
+    smp = _write_sample(req)
     common = {"props_file": "props.in", "fric_file": "fric.in",
-              "dem_dir": str(deck), "deck_digest": deck_digest(deck), "dt": dv["dt"], "skin": dv["skin"],
+              "dem_dir": str(req.deck), "deck_digest": deck_digest(req.deck), "dt": dv["dt"], "skin": dv["skin"],
               "thermo_every": cfg.thermo_every}
     # servo gains of the preparation from the stiffness of the plate/gouge
     # contact layer; the shear legs' gains follow from the virgin CTD (servo.py)
     gains = preparation_gains(cfg, dv)
-    kp, ki = gains["kp"], gains["ki"]
-    # ---- preparation -------------------------------------------------------
-    prep = work / "prepare_driver.in"
-    write_text(prep, driver_vars(dict(common, data_file="sample.data", fric0_file="fric0.in",
-                               p_compact=cfg.p_compact, p_release=cfg.p_release,
-                               erate=cfg.erate, erate_fast=cfg.erate_fast,
-                               phi_fast=cfg.phi_fast, erate_rel=cfg.erate_rel,
-                               p_fast=cfg.p_fast_factor * cfg.p_compact,
-                               relax_steps=cfg.relax_steps, chunk=cfg.chunk,
-                               sum_r3=smp["sum_r3"], released_file="released.restart"))
-                    + "include ${dem_dir}/prepare.in\n")
-    plates = work / "plates_driver.in"
-    write_text(plates, driver_vars(dict(common, released_file="released.restart",
-                                 p_release=cfg.p_release, relax_steps=cfg.relax_steps,
-                                 t_plate=dv["t_plate"], y_margin=cfg.y_margin,
-                                 d_ctrl=0.2 * min(cfg.radii), sum_r3=smp["sum_r3"],
-                                 kp=kp, ki=ki, settle_steps=cfg.settle_steps,
-                                 restart_file="virgin.restart"))
-                      + "include ${dem_dir}/plates.in\n")
+    sample = _prepare(req, dv, common, gains, smp)
+    paths = _run_paths(req, dv, common, gains, sample)
+    index, qs, wall = _write_outputs(req, dv, gains, sample, paths, t_start)
+    print(f"wrote {len(index)} CSV files, index.json, metadata.json and {SETTINGS_FILE} to {req.out} "
+          f"in {wall:.0f} s", flush=True)
+    summary(qs)
+    if not req.keep_work:
+        _remove_branch_restarts(work, paths.branches, t_start)
+    return 0
+
+
+def _write_sample(req: _RunRequest) -> dict:
+    """The sample's packing and contact properties in OUT/work (on --resume,
+    props.in keeps its file time: the earlier preparation's wall time is read from it)."""
+    work = req.work
+    t_files = (work / "props.in").stat().st_mtime if (req.resume and (work / "props.in").exists()) else None
+    smp = generate_sample(req.cfg, work / "sample.data")
+    write_props(req.cfg, work)
+    if t_files is not None:
+        os.utime(work / "props.in", (t_files, t_files))
+    return smp
+
+
+def _prepare(req: _RunRequest, dv: dict, common: dict, gains: dict, smp: dict) -> _Sample:
+    """Phase 1: the sample's preparation (compaction, friction, release, plates),
+    or its reuse on --resume; `common` gains the virgin state's plate position
+    and the digests of the optional deck files."""
+    cfg, work = req.cfg, req.work
+    prep, plates = _write_preparation_drivers(cfg, work, dv, common, gains, smp)
     print("phase 1/3: sample preparation (compaction, friction, release, plates)",
           flush=True)
     t_prep = 0.0
     reused = False
     for drv, label in ((prep, "prepare"), (plates, "plates")):
-        if label == "prepare" and resume and (work / "released.restart").exists():
+        if label == "prepare" and req.resume and (work / "released.restart").exists():
             print("[prepare] reusing released.restart", flush=True)
             reused = True
             scr = work / "prepare_driver.screen"
@@ -217,20 +278,18 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
                 # wall time of the earlier run, from file times
                 t_prep += scr.stat().st_mtime - (work / "props.in").stat().st_mtime
             continue
-        if label == "plates" and resume and (work / "virgin.restart").exists() \
+        if label == "plates" and req.resume and (work / "virgin.restart").exists() \
                 and (work / "plates_driver.screen").exists() \
                 and "STATE " in (work / "plates_driver.screen").read_text(errors="replace"):
             print("[plates] reusing virgin.restart", flush=True)
-            try:
+            with contextlib.suppress(OSError):
                 t_prep += ((work / "plates_driver.screen").stat().st_mtime
                            - (work / "prepare_driver.screen").stat().st_mtime)
-            except OSError:
-                pass
             continue
         if label == "prepare":  # a new sample: record what it is made with (checked by --resume;
             # the process count is not checked: it changes the sample, not what may load it)
-            _write_json(work / SAMPLE_RECORD, dict(cfg.sample_settings(), mpi_processes=np_procs))
-        t_prep += wait(run_liggghts(exe, drv, work, np_procs, label, quiet=quiet))
+            _write_json(work / SAMPLE_RECORD, dict(cfg.sample_settings(), mpi_processes=req.np_procs))
+        t_prep += wait(run_liggghts(req.exe, drv, work, req.np_procs, label, quiet=req.quiet))
     # the gouge's density for its impedance: the solid fraction of the released
     # cell (checked here, before the long legs, when the loading gains need it)
     phi_s = prepare_figures(work).get("release_relaxed", {}).get("solid_fraction")
@@ -245,17 +304,43 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
     S = st["lx"] * st["lz"]
     common.update(xc0=st["xc"], yc0=st["yc"])
     if cfg.damping_nonviscous > 0:  # the branch drivers include dem/damping.in
-        common.update(damping_digest=deck_digest(deck, ("damping.in",)))
+        common.update(damping_digest=deck_digest(req.deck, ("damping.in",)))
     if cfg.servo_load_filter > 0:  # the servo legs' drivers include dem/servo_filter.in
-        common.update(servo_filter_digest=deck_digest(deck, ("servo_filter.in",)))
-    # ---- paths -------------------------------------------------------------
-    # the virgin CTD runs first: it fixes the length scale (see docs/dem.md)
+        common.update(servo_filter_digest=deck_digest(req.deck, ("servo_filter.in",)))
+    return _Sample(smp, st, H, S, phi_s, t_prep, reused)
+
+
+def _write_preparation_drivers(cfg: Config, work: Path, dv: dict, common: dict, gains: dict, smp: dict):
+    """The LIGGGHTS drivers of the preparation (dem/prepare.in) and of the plates (dem/plates.in)."""
+    prep = work / "prepare_driver.in"
+    write_text(prep, driver_vars(dict(common, data_file="sample.data", fric0_file="fric0.in",
+                               p_compact=cfg.p_compact, p_release=cfg.p_release,
+                               erate=cfg.erate, erate_fast=cfg.erate_fast,
+                               phi_fast=cfg.phi_fast, erate_rel=cfg.erate_rel,
+                               p_fast=cfg.p_fast_factor * cfg.p_compact,
+                               relax_steps=cfg.relax_steps, chunk=cfg.chunk,
+                               sum_r3=smp["sum_r3"], released_file="released.restart"))
+                    + "include ${dem_dir}/prepare.in\n")
+    plates = work / "plates_driver.in"
+    write_text(plates, driver_vars(dict(common, released_file="released.restart",
+                                 p_release=cfg.p_release, relax_steps=cfg.relax_steps,
+                                 t_plate=dv["t_plate"], y_margin=cfg.y_margin,
+                                 d_ctrl=0.2 * min(cfg.radii), sum_r3=smp["sum_r3"],
+                                 kp=gains["kp"], ki=gains["ki"], settle_steps=cfg.settle_steps,
+                                 restart_file="virgin.restart"))
+                      + "include ${dem_dir}/plates.in\n")
+    return prep, plates
+
+
+def _run_paths(req: _RunRequest, dv: dict, common: dict, gains: dict, sample: _Sample) -> _Paths:
+    """Phases 2 and 3: the virgin CTD, which fixes the length scale (see
+    docs/dem.md) and the shear legs' gains, then the other branches."""
+    cfg, work, H = req.cfg, req.work, sample.H
     virgin, pv = build_plan(cfg, dv, H, 1.0, only="virgin")
     print(f"phase 2/3: virgin CTD (gouge thickness {H * 1e3:.2f} mm, "
-          f"plate {S * 1e6:.1f} mm^2)", flush=True)
+          f"plate {sample.S * 1e6:.1f} mm^2)", flush=True)
     times, rerun = {}, set()
-    _run_branches(exe, cfg, virgin, work, common, gains, np_procs, 1, quiet, times,
-                  resume and not only_branches, rerun)
+    _run_branches(req, virgin, common, gains, 1, times, rerun)
     got = read_leg(work, [leg for leg in virgin[0].legs if leg.name == "ctd_virgin_load"])
     if got is None:
         raise LiggghtsError(f"virgin CTD: no raw output in {work}")
@@ -267,74 +352,84 @@ def _run(cfg, out, exe, version, deck, np_procs, jobs, keep_work, quiet, resume,
 
     def gains_at(sig0):
         if sig0 not in leg_gains:
-            leg_gains[sig0] = loading_gains(cfg, dv, H, phi_s, A[:, 1], A[:, 3], sig0)
+            leg_gains[sig0] = loading_gains(cfg, dv, H, sample.phi_s, A[:, 1], A[:, 3], sig0)
         return leg_gains[sig0]
 
     rest, pv = build_plan(cfg, dv, H, lam, only="rest", gains=gains_at)
     all_rest = rest
-    if only_branches:
-        rest = with_prerequisites(rest, only_branches)
-    print(f"phase 3/3: {len(rest)} branches of loading paths, {jobs} at a time",
+    if req.only_branches:
+        rest = with_prerequisites(rest, req.only_branches)
+    print(f"phase 3/3: {len(rest)} branches of loading paths, {req.jobs} at a time",
           flush=True)
-    _run_branches(exe, cfg, rest, work, common, gains, np_procs, jobs, quiet, times,
-                  resume and not only_branches, rerun)
-    branches = virgin + all_rest
+    _run_branches(req, rest, common, gains, req.jobs, times, rerun)
+    return _Paths(virgin + all_rest, times, lam, lam_info, leg_gains, pv)
+
+
+def _write_outputs(req: _RunRequest, dv: dict, gains: dict, sample: _Sample, paths: _Paths, t_start: float):
+    """The CSV files, index.json, metadata.json and settings.toml, together or
+    not at all; returns (index, the quasi-static report, the wall time in s)."""
+    cfg, work, out = req.cfg, req.work, req.out
     with staged():   # the CSV files, index.json and metadata.json appear together or not at all
-        index, series = collect(branches, work, out, lam)
-        qs = quasi_static_report(cfg, dv, H, series, work)
+        index, series = collect(paths.branches, work, out, paths.lam)
+        qs = quasi_static_report(cfg, dv, sample.H, series, work)
         wall = time.time() - t_start
-        if only_branches and (out / "metadata.json").exists():
+        if req.only_branches and (out / "metadata.json").exists():
             # partial re-run: keep the wall times of the branches not re-run
             old = json.loads((out / "metadata.json").read_text())
-            times = dict(old.get("wall_time_branches_s", {}), **times)
-            wall = sum(times.values()) + t_prep
-            partial = {"rerun_branches": sorted(set(only_branches)),
+            paths = replace(paths, times=dict(old.get("wall_time_branches_s", {}), **paths.times))
+            wall = sum(paths.times.values()) + sample.t_prep
+            partial = {"rerun_branches": sorted(set(req.only_branches)),
                        "previous_wall_time_s": old.get("wall_time_s")}
         else:
             partial = None
-        kn, rmu = stiffness_matrices(cfg)
-        meta = {
-            "generator": "infilljoint.dem (python -m infilljoint.dem run)",
-            "liggghts_version": version, "liggghts_executable": exe,
-            "mpi_processes": np_procs, "parallel_branches": jobs,
-            # a sample prepared under MPI is another sample: how this one was made
-            "preparation": {"reused": reused, "mpi_processes": _prepared_with(work)},
-            "host": platform.node(), "python": platform.python_version(),
-            "wall_time_s": wall, "wall_time_prepare_s": t_prep,
-            "wall_time_branches_s": times,
-            "config": asdict(cfg),
-            "length_scale": dict(lam_info, factor=lam),
-            "derived": dict(dv, kn_matrix_N_per_m=kn.tolist(),
-                            rolling_coefficient_matrix=rmu.tolist(),
-                            servo=dict(gains, shear_legs={f"{s / 1e6:g}": g for s, g in sorted(leg_gains.items())}),
-                            velocities_m_per_s=pv),
-            "sample": dict(smp, virgin_state=st, gouge_thickness_m=H,
-                           plate_area_m2=S,
-                           n_gouge=int(st["ngouge"]), n_plate_top=int(st["ntop"]),
-                           n_plate_bottom=int(st["nbot"]),
-                           periodic_cell=prepare_figures(work)),
-            "units": {"csv": "mm and MPa (the deck runs in SI, physical size: "
-                             "no length scaling)",
-                      "signs": "sigma>0 compression, u>0 closure, tau>0 and gamma>0 "
-                               "in the shear direction (paper eq. 20)"},
-            "quasi_static": qs,
-        }
+        meta = _metadata(req, dv, gains, sample, paths, wall, qs)
         if partial:
             meta["partial_rerun"] = partial
         _write_json(out / "metadata.json", meta)
         _write_json(out / "index.json", index)
-        write_settings(out, cfg, np_procs, jobs, branches_held(branches, index))
-    print(f"wrote {len(index)} CSV files, index.json, metadata.json and {SETTINGS_FILE} to {out} "
-          f"in {wall:.0f} s", flush=True)
-    summary(qs)
-    if not keep_work:
-        # the sample restarts stay (for --resume); the branch restarts this run wrote go
-        for b in branches:
-            for leg in b.legs:
-                p = work / leg.restart_out if leg.restart_out else None
-                if p and p.name not in SAMPLE_RESTARTS and p.exists() and p.stat().st_mtime >= t_start - 1:
-                    p.unlink()
-    return 0
+        write_settings(out, cfg, req.np_procs, req.jobs, branches_held(paths.branches, index))
+    return index, qs, wall
+
+
+def _metadata(req: _RunRequest, dv: dict, gains: dict, sample: _Sample, paths: _Paths, wall: float, qs: dict) -> dict:
+    """metadata.json of a run: how it ran, its settings, the sample and the quasi-static checks."""
+    cfg, st = req.cfg, sample.st
+    kn, rmu = stiffness_matrices(cfg)
+    return {
+        "generator": "infilljoint.dem (python -m infilljoint.dem run)",
+        "liggghts_version": req.version, "liggghts_executable": req.exe,
+        "mpi_processes": req.np_procs, "parallel_branches": req.jobs,
+        # a sample prepared under MPI is another sample: how this one was made
+        "preparation": {"reused": sample.reused, "mpi_processes": _prepared_with(req.work)},
+        "host": platform.node(), "python": platform.python_version(),
+        "wall_time_s": wall, "wall_time_prepare_s": sample.t_prep,
+        "wall_time_branches_s": paths.times,
+        "config": asdict(cfg),
+        "length_scale": dict(paths.lam_info, factor=paths.lam),
+        "derived": dict(dv, kn_matrix_N_per_m=kn.tolist(),
+                        rolling_coefficient_matrix=rmu.tolist(),
+                        servo=dict(gains, shear_legs={f"{s / 1e6:g}": g for s, g in sorted(paths.leg_gains.items())}),
+                        velocities_m_per_s=paths.pv),
+        "sample": dict(sample.smp, virgin_state=st, gouge_thickness_m=sample.H,
+                       plate_area_m2=sample.S,
+                       n_gouge=int(st["ngouge"]), n_plate_top=int(st["ntop"]),
+                       n_plate_bottom=int(st["nbot"]),
+                       periodic_cell=prepare_figures(req.work)),
+        "units": {"csv": "mm and MPa (the deck runs in SI, physical size: "
+                         "no length scaling)",
+                  "signs": "sigma>0 compression, u>0 closure, tau>0 and gamma>0 "
+                           "in the shear direction (paper eq. 20)"},
+        "quasi_static": qs,
+    }
+
+
+def _remove_branch_restarts(work: Path, branches: list, t_start: float) -> None:
+    """The branch restarts this run wrote go; the sample restarts stay (for --resume)."""
+    for b in branches:
+        for leg in b.legs:
+            p = work / leg.restart_out if leg.restart_out else None
+            if p and p.name not in SAMPLE_RESTARTS and p.exists() and p.stat().st_mtime >= t_start - 1:
+                p.unlink()
 
 
 def write_settings(out: Path, cfg: Config, np_procs: int, jobs: int, only,
@@ -415,8 +510,8 @@ def check():
         print(str(e), file=sys.stderr)
         return 2
     # a tiny run proves the contact-law combination is available
-    with tempfile.TemporaryDirectory() as td:
-        td = Path(td)
+    with tempfile.TemporaryDirectory() as tmp:
+        td = Path(tmp)
         cfg = Config(n_particles=40, phi_init=0.1)
         generate_sample(cfg, td / "sample.data")
         write_props(cfg, td)
@@ -427,7 +522,7 @@ def check():
             "include props.in\ninclude fric.in\n"
             f"include {deck}/common.in\ntimestep 1e-7\nfix i all nve/sphere\nrun 10\n")
         r = subprocess.run([exe, "-in", "t.in", "-log", "none", "-screen", "s.txt"],
-                           cwd=td, capture_output=True, text=True)
+                           cwd=td, capture_output=True, text=True, check=False)
         txt = (td / "s.txt").read_text(errors="replace") if (td / "s.txt").exists() else ""
         if r.returncode != 0 or "ERROR" in txt:
             m = re.search(r"^ERROR.*$", txt, re.M)
