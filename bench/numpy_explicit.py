@@ -35,7 +35,7 @@ def _eval(c, x, sigma, dil, wpg, wmg, wpu, wmu):
     return dtau, dsig, k
 
 
-def step(c, tau, sigma, u, gamma, dgamma, du, tol, error_estimate=True):
+def step(c, tau, sigma, u, gamma, dgamma, du, tol, error_estimate=True):  # noqa: PLR0913, PLR0917  (the kernel's arrays)
     """Updates the arrays in place; returns the mask of contacts left over."""
     t, tc = c["t"], c["tc"]
     o = np.where(np.where(tau != 0.0, tau, dgamma) < 0.0, -1.0, 1.0)

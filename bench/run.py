@@ -67,7 +67,7 @@ def run_json(cmd):
 def machine(build_dir):
     info = {}
     try:
-        ls = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
+        ls = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
         for line in ls.splitlines():
             k, _, v = line.partition(":")
             info[k.strip()] = v.strip()
@@ -157,7 +157,7 @@ def plot(wp, img_dir):
     plt.close(fig)
 
 
-def main():
+def _parser():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
     ap.add_argument("--no-build", action="store_true")
@@ -171,7 +171,11 @@ def main():
     ap.add_argument("--clock", choices=("auto", "wall", "cpu"), default="auto",
                     help="wall clock, or each thread's CPU time (bench/bench_clock.hpp); auto: CPU time when the "
                          "1-min load average exceeds the number of CPUs less one half")
-    args = ap.parse_args()
+    return ap
+
+
+def main():
+    args = _parser().parse_args()
     build_dir = Path(args.build_dir)
     out = Path(args.out)
     if not args.no_build:
@@ -202,14 +206,38 @@ def main():
                      "figures count one thread)" if cpu_clock else "wall clock")
 
     by = {r["name"]: r for r in batch}
+    cnl = {r["points"]: r for r in paths if r["bench"] == "cnl_path"}
+    wp = [r for r in paths if r["bench"] == "wp"]
+    refs = {r["path"]: r["uncertainty"] for r in paths if r["bench"] == "wp_ref"}
+    summary = _summary(by, npb, cnl, wp)
+    host_targets += hosts.header_targets(by)
+    why_missed = bounds({"batch": by, "batch_l2": {r["name"]: r for r in batch_l2},
+                         "host": hosts.table(host["portable"]), "host_l2": hosts.table(host["l2"])})
+    print("\n== figures ==")
+    for name, target, value in summary:
+        print(f"{name:55s} target {target:>8s}  measured {value}")
+    print("\n== issue 12 targets (through the installed C ABI) ==")
+    for t in host_targets:
+        print(f"{t['target']:80s} <= {t['limit']:<6g} {t['value']:10.3g}  {t['met']:9s} {t['detail']}")
+
+    plot(wp, out / "img")
+    plot_wp3d(host["wp3d"], out / "img")
+    # a dated record beside the others (docs/notes); docs/performance.md is the user page that explains them
+    record = out / "notes" / f"{time.strftime('%Y-%m-%d')}-performance.md"
+    write_md(record, mach, summary, batch, sweep, npb, cnl, wp, refs, args, host, host_paths, host_targets,
+             why_missed)
+    print(f"\nwrote {record} and {out / 'img'}/work_precision*.png")
+
+
+def _summary(by, npb, cnl, wp):
+    """The figures table: (name, target, measured) of the batch rows `by`
+    (by name), the NumPy baseline npb, the CNL path rows cnl (by points) and
+    the work-precision rows wp."""
     ec = by["explicit, error-controlled (default options)"]
     se = by["single evaluation (default options)"]
     floor = by["floor: copy-and-add over the same arrays"]
     coul = by["Coulomb-slip joint, same arrays"]
     np_ec, np_se = npb[True][0] * 1e9, npb[False][0] * 1e9
-    cnl = {r["points"]: r for r in paths if r["bench"] == "cnl_path"}
-    wp = [r for r in paths if r["bench"] == "wp"]
-    refs = {r["path"]: r["uncertainty"] for r in paths if r["bench"] == "wp_ref"}
     adaptive = [r for r in wp if r["scheme"].startswith("adaptive") and 1e-10 <= r["value"] <= 1e-3]
     worst = max(adaptive, key=lambda r: r["error"] / r["value"])
 
@@ -245,23 +273,7 @@ def main():
         w = max((r for r in adaptive if r["scheme"] == sc), key=lambda r: r["error"] / r["value"])
         summary.append((f"  error / tol, worst of {sc}", "<= 10",
                         f"{w['error'] / w['value']:.2f} ({w['path']}, tol {w['value']:g})"))
-    host_targets += hosts.header_targets(by)
-    why_missed = bounds({"batch": by, "batch_l2": {r["name"]: r for r in batch_l2},
-                         "host": hosts.table(host["portable"]), "host_l2": hosts.table(host["l2"])})
-    print("\n== figures ==")
-    for name, target, value in summary:
-        print(f"{name:55s} target {target:>8s}  measured {value}")
-    print("\n== issue 12 targets (through the installed C ABI) ==")
-    for t in host_targets:
-        print(f"{t['target']:80s} <= {t['limit']:<6g} {t['value']:10.3g}  {t['met']:9s} {t['detail']}")
-
-    plot(wp, out / "img")
-    plot_wp3d(host["wp3d"], out / "img")
-    # a dated record beside the others (docs/notes); docs/performance.md is the user page that explains them
-    record = out / "notes" / f"{time.strftime('%Y-%m-%d')}-performance.md"
-    write_md(record, mach, summary, batch, sweep, npb, cnl, wp, refs, args, host, host_paths, host_targets,
-             why_missed)
-    print(f"\nwrote {record} and {out / 'img'}/work_precision*.png")
+    return summary
 
 
 def isa_line(host):
@@ -444,8 +456,8 @@ def host_md(host, paths, targets, why_missed):
     return L
 
 
-def write_md(path, mach, summary, batch, sweep, npb, cnl, wp, refs, args, host, host_paths, host_targets,
-             why_missed):
+def write_md(path, mach, summary, batch, sweep, npb, cnl, wp, refs, args, host, host_paths,  # noqa: PLR0913, PLR0917
+             host_targets, why_missed):  # (the record's sections, one argument each: it only formats them)
     L = []
     L.append("# Performance\n")
     L.append("Generated by `python bench/run.py` (the one command: builds `bench/`, runs everything, "

@@ -67,6 +67,15 @@ def main():
     for mode in ("cnl", "cns"):
         for damping in ("drift", "local"):
             tables[mode, damping] = convergence(args.bin, mode, refs[mode][0], tmp, damping)
+    _figure_convergence(tables, args.out)
+    _figure_direct_shear(refs, tmp, args.out)
+    _figure_incline(args.bin, p, tmp, args.out)
+    _figure_joint3d(p, args.out)
+    _print_tables(tables)
+
+
+def _figure_convergence(tables, out):
+    """host_convergence.png: the host's deviation from the driver against the shear rate."""
     fig, ax = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     for k, mode in enumerate(("cnl", "cns")):
         for damping, style in (("drift", "-o"), ("local", "--s")):
@@ -79,9 +88,11 @@ def main():
     ax[0].set_ylabel("max deviation from the driver path (relative)")
     ax[1].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(args.out / "host_convergence.png", dpi=110)
+    fig.savefig(out / "host_convergence.png", dpi=110)
 
-    # --- paths: host at three rates against the driver ----------------------------------
+
+def _figure_direct_shear(refs, tmp, out):
+    """host_direct_shear.png: the host at three rates against the driver."""
     fig, ax = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
     for k, mode in enumerate(("cnl", "cns")):
         r = refs[mode][1]
@@ -97,14 +108,16 @@ def main():
     ax[1, 0].set_ylabel("u (mm, > 0 closure)")
     ax[0, 0].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(args.out / "host_direct_shear.png", dpi=110)
+    fig.savefig(out / "host_direct_shear.png", dpi=110)
 
-    # --- the inclined block ----------------------------------------------------------
+
+def _figure_incline(bin_dir, p, tmp, out):
+    """host_incline.png: a block on an inclined joint."""
     fig, ax = plt.subplots(1, 2, figsize=(10, 4))
     g, phi = 9.81, math.radians(p.phi_deg)
     for beta, start, style in ((35, "line", "-"), (35, "virgin", "--"), (30, "line", "-"), (25, "virgin", ":")):
         f = tmp / f"incline_{beta}_{start}.csv"
-        run([args.bin / "block_host", "incline", "--beta", beta, "--start", start, "--out", f])
+        run([bin_dir / "block_host", "incline", "--beta", beta, "--start", start, "--out", f])
         d = np.loadtxt(f, delimiter=",", skiprows=1, ndmin=2)
         keep = d[:, 0] <= 1.0
         ax[0].plot(d[keep, 0], d[keep, 2], style, label=f"beta {beta}, {start}")
@@ -121,9 +134,11 @@ def main():
     ax[1].set_ylabel("tau / sigma (line: tan phi)")
     ax[0].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(args.out / "host_incline.png", dpi=110)
+    fig.savefig(out / "host_incline.png", dpi=110)
 
-    # --- 3D: square and circular shear paths at constant normal load -------------------------
+
+def _figure_joint3d(p, out):
+    """joint3d_paths.png: square and circular shear paths at constant normal load."""
     fig, ax = plt.subplots(1, 2, figsize=(10, 4.5))
     j = ij.Joint3D(p, sigma=1.0)
     pts = [(0.0, 0.0)]
@@ -157,9 +172,11 @@ def main():
     ax[0].set_title("square shear path, 1 mm sides, CNL 1 MPa")
     ax[1].set_title("circular shear path, R = 1 mm, CNL 1 MPa")
     fig.tight_layout()
-    fig.savefig(args.out / "joint3d_paths.png", dpi=110)
+    fig.savefig(out / "joint3d_paths.png", dpi=110)
 
-    # --- tables --------------------------------------------------------------------------
+
+def _print_tables(tables):
+    """The convergence tables in Markdown."""
     for (mode, damping), rows in tables.items():
         print(f"\n{mode.upper()}, {damping} damping\n")
         print("| rate (m/s) | cycles | dgamma per cycle (m) | error tau | error u |")

@@ -354,56 +354,20 @@ def fit_dataset(data: Dataset, opts: FitOptions) -> CalibrationResult:
 
     paths = data.legs
     fit_paths = [p.subsample(opts.max_points) for p in paths]
-    base = dict(TABLE2)
-    guess = opts.guess
-    if opts.start is not None:
-        base.update(opts.start.to_dict() if hasattr(opts.start, "to_dict") else dict(opts.start))
-        guess = False
     held_at = _resolve_hold(opts.hold)
     free = _resolve_free(opts.free, held_at, opts.fix_constants, opts.extended)
-    s0 = initial_guess(fit_paths, base) if guess else dict(base)
-    if opts.extended:
-        s0 = extension_guess(fit_paths, s0)
-    s0.update({k: v for k, v in held_at.items() if v is not None})
-    try:
-        _core.Parameters(**s0)
-    except ValueError as e:
-        raise ValueError(f"calibrate: the start values (with --hold) are not a valid set: {e}") from None
+    s0 = _start_values(fit_paths, opts, held_at)
     bnds, lo, hi, x0, xs = _resolve_bounds(free, s0, opts.bounds)
     fun = _Residuals(fit_paths, s0, free, opts.weights, opts.cnl_outputs, opts.tol)
-
-    # held at their start value: what the start point's Jacobian cannot see
-    # (a ~zero column, e.g. G_u_max_plus on a virgin CTD, or one collinear
-    # with others), and the friction angle without a shear reaching the line
-    J0 = jacobian(fun, x0, xs, hi)
-    held = undetermined_at_start(J0, xs, free)
-    if not any(p.kind in ("CNL", "CNS") for p in fit_paths):
-        held.update({free.index(k): NO_FRICTION_PATH for k in ("phi_deg", "dphi_deg") if k in free})
-    act = [i for i in range(len(free)) if i not in held]
-    if not act:
-        raise ValueError("calibrate: the given legs determine none of the free parameters; add "
-                         + "; ".join(f"for {k}: {DETERMINED_BY.get(k, 'a leg that moves it')}" for k in free))
+    held, act = _held_at_start(fun, x0, xs, hi)
 
     def fun_act(xa):
         x = x0.copy()
         x[act] = xa
         return fun(x)
 
-    # Start points: the given one and, when phi is free, one with phi just
-    # above the largest mobilised friction of the data (every measured state
-    # must lie in the Mohr-Coulomb domain; from below, the start states of
-    # sheared CTD legs are clipped onto a too-low line and the fit can stall
-    # in a local minimum).
-    starts = [x0[act]]
-    if opts.multistart and "phi_deg" in free and free.index("phi_deg") in act:
-        ip = act.index(free.index("phi_deg"))
-        phim = max((F.phi_m_max_deg(p.tau, p.sigma) for p in fit_paths), default=0.0)
-        alt = x0[act].copy()
-        alt[ip] = float(np.clip(phim + 1.0, lo[act][ip], hi[act][ip]))
-        if abs(alt[ip] - starts[0][ip]) > 0.5:
-            starts.append(alt)
     sol = None
-    for xa0 in starts:
+    for xa0 in _start_points(fun, act, x0, lo, hi, multistart=opts.multistart):
         s_ = least_squares(fun_act, xa0, bounds=(lo[act], hi[act]), x_scale=xs[act], diff_step=1e-4,
                            method="trf", xtol=1e-8, ftol=1e-8, gtol=1e-8,
                            max_nfev=opts.max_nfev or 30 * (len(act) + 1), verbose=opts.verbose)
@@ -417,8 +381,62 @@ def fit_dataset(data: Dataset, opts: FitOptions) -> CalibrationResult:
     jac[:, act] = sol.jac
     ident = identifiability(jac, xs, xfit, sol.fun, free, held)
     warnings = bound_warnings(free, act, xfit, lo, hi)
-    return _result(_param(fun.unpack(xfit)), bool(opts.extended), paths, fit_paths, fun, sol, free, s0, bnds,
-                   ident, warnings)
+    return _result(_param(fun.unpack(xfit)), bool(opts.extended), paths, fun, sol, bnds, ident, warnings)
+
+
+def _start_values(fit_paths: list, opts: FitOptions, held_at: dict) -> dict:
+    """The start set: opts.start, else Table 2 and the guess from the legs
+    (the extensions' too if extended), with the held values; refused if not valid."""
+    base = dict(TABLE2)
+    guess = opts.guess
+    if opts.start is not None:
+        base.update(opts.start.to_dict() if hasattr(opts.start, "to_dict") else dict(opts.start))
+        guess = False
+    s0 = initial_guess(fit_paths, base) if guess else dict(base)
+    if opts.extended:
+        s0 = extension_guess(fit_paths, s0)
+    s0.update({k: v for k, v in held_at.items() if v is not None})
+    try:
+        _core.Parameters(**s0)
+    except ValueError as e:
+        raise ValueError(f"calibrate: the start values (with --hold) are not a valid set: {e}") from None
+    return s0
+
+
+def _held_at_start(fun: _Residuals, x0, xs, hi) -> tuple:
+    """(held: {index: why}, act: the indices fitted) of the free parameters.
+
+    Held at their start value: what the start point's Jacobian cannot see
+    (a ~zero column, e.g. G_u_max_plus on a virgin CTD, or one collinear
+    with others), and the friction angle without a shear reaching the line."""
+    free = fun.free
+    J0 = jacobian(fun, x0, xs, hi)
+    held = undetermined_at_start(J0, xs, free)
+    if not any(p.kind in ("CNL", "CNS") for p in fun.paths):
+        held.update({free.index(k): NO_FRICTION_PATH for k in ("phi_deg", "dphi_deg") if k in free})
+    act = [i for i in range(len(free)) if i not in held]
+    if not act:
+        raise ValueError("calibrate: the given legs determine none of the free parameters; add "
+                         + "; ".join(f"for {k}: {DETERMINED_BY.get(k, 'a leg that moves it')}" for k in free))
+    return held, act
+
+
+def _start_points(fun: _Residuals, act: list, x0, lo, hi, *, multistart: bool) -> list:
+    """The fitted parameters' start points: the given one and, when phi is
+    free, one with phi just above the largest mobilised friction of the data
+    (every measured state must lie in the Mohr-Coulomb domain; from below,
+    the start states of sheared CTD legs are clipped onto a too-low line and
+    the fit can stall in a local minimum)."""
+    free = fun.free
+    starts = [x0[act]]
+    if multistart and "phi_deg" in free and free.index("phi_deg") in act:
+        ip = act.index(free.index("phi_deg"))
+        phim = max((F.phi_m_max_deg(p.tau, p.sigma) for p in fun.paths), default=0.0)
+        alt = x0[act].copy()
+        alt[ip] = float(np.clip(phim + 1.0, lo[act][ip], hi[act][ip]))
+        if abs(alt[ip] - starts[0][ip]) > 0.5:
+            starts.append(alt)
+    return starts
 
 
 def _resolve_hold(hold) -> dict:
@@ -546,8 +564,9 @@ class _Residuals:
         return np.concatenate(res)
 
 
-def _result(fitted, extended, paths, fit_paths, fun, sol, free, s0, bnds, ident, warnings) -> CalibrationResult:
+def _result(fitted, extended, paths, fun, sol, bnds, ident, warnings) -> CalibrationResult:
     """The CalibrationResult: residuals per path with the fitted parameters."""
+    fit_paths, free, s0 = fun.paths, fun.free, fun.s0
     resid, resid_q = {}, {}
     for p in fit_paths:
         try:

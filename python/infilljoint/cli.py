@@ -297,10 +297,19 @@ def cmd_predict(a) -> int:
 
 
 def _parser():
-    from .calibration import CONSTANTS, DEFAULT_FREE
-
     ap = Parser(prog="infilljoint", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
+    for add in (_add_paper, _add_run, _add_calibrate, _add_validate, _add_import, _add_predict):
+        add(sub).add_argument("--force", action="store_true", help="replace existing output files")
+    sub.add_parser("dem", help="the LIGGGHTS deck (see infilljoint dem --help)", add_help=False)
+    return ap
+
+
+# the --hold option of calibrate and validate
+_HOLD_HELP = "NAME (held at its start value) or NAME=VALUE (MPa, mm, deg), comma separated, repeatable"
+
+
+def _add_paper(sub):
     pp = sub.add_parser("paper", help="the relation along the paper's paths: CSV and PNG")
     pp.add_argument("--out", default="out/paper")
     pp.add_argument("--tol", type=float, default=1e-8)
@@ -308,15 +317,24 @@ def _parser():
     pp.add_argument("--dem", default="data/dem", help="DEM data folder for calibration and validation")
     pp.add_argument("--no-dem", action="store_true", help="the relation's paths only")
     pp.add_argument("--no-plots", action="store_true")
+    return pp
+
+
+def _add_run(sub):
     pr = sub.add_parser("run", help="run a path described in a TOML file", description=cmd_run.__doc__)
     pr.add_argument("file")
     pr.add_argument("--out", default=None, help="CSV file (default: [run] out, else FILE with .csv)")
+    return pr
+
+
+def _add_calibrate(sub):
+    from .calibration import CONSTANTS, DEFAULT_FREE
+
     pc = sub.add_parser("calibrate", help="fit the relation to every leg given", description=cmd_calibrate.__doc__)
     pc.add_argument("inputs", nargs="+", help="data folder(s) and/or CSV files")
     pc.add_argument("--free", default=None, help="comma-separated parameters to fit (default: "
                     + ",".join(DEFAULT_FREE) + ")")
-    hold_help = ("NAME (held at its start value) or NAME=VALUE (MPa, mm, deg), comma separated, repeatable")
-    pc.add_argument("--hold", action="append", default=None, help=hold_help)
+    pc.add_argument("--hold", action="append", default=None, help=_HOLD_HELP)
     pc.add_argument("--free-constants", action="store_true",
                     help="also fit " + ", ".join(CONSTANTS) + " (held at 3.5, 2.7, 20, 1/3 by default)")
     pc.add_argument("--extended", action="store_true", help="also fit the extensions beyond the paper (docs/theory.md)")
@@ -332,6 +350,10 @@ def _parser():
     pc.add_argument("--export-json", default=None, metavar="FILE", help="also write the SI properties as JSON")
     pc.add_argument("--export-tolerance", type=float, default=None,
                     help="the plugin's tolerance property in the exports (default 1e-8)")
+    return pc
+
+
+def _add_validate(sub):
     pv = sub.add_parser("validate", help="calibrate, then predict the validation legs", description=cmd_validate.__doc__)
     pv.add_argument("data_dir", nargs="?", default=None,
                     help="data folder (default: data/dem; with --synthetic: OUT/synthetic_data)")
@@ -342,13 +364,17 @@ def _parser():
     pv.add_argument("--extended", action="store_true",
                     help="also fit and validate the extended relation (beside the paper's and the Coulomb-slip joint)")
     pv.add_argument("--free", default=None, help="comma-separated parameters to fit (default: Table 2 without sigma_ref)")
-    pv.add_argument("--hold", action="append", default=None, help=hold_help)
+    pv.add_argument("--hold", action="append", default=None, help=_HOLD_HELP)
     pv.add_argument("--free-constants", action="store_true", help="also fit 3.5, 2.7, 20 and 1/3")
     pv.add_argument("--tol", type=float, default=1e-6)
     pv.add_argument("--max-points", type=int, default=60)
     pv.add_argument("--no-figures", action="store_true")
     pv.add_argument("--synthetic", action="store_true",
                     help="first write a synthetic data folder (the relation plus noise) and validate on it")
+    return pv
+
+
+def _add_import(sub):
     pi = sub.add_parser("import", help="lab exports -> contract-layout legs + index.json", description=cmd_import.__doc__)
     pi.add_argument("files", nargs="+", help="lab files (CSV/TXT: description lines, a header, rows)")
     pi.add_argument("--out", required=True, help="folder for the legs and index.json")
@@ -362,6 +388,10 @@ def _parser():
                     help="KIND (every file) or FILE=KIND: CTD, CND, CNL, CNS (default: told from the data)")
     pi.add_argument("--stiffness", action="append", default=None,
                     help="K (MPa/mm) of the CNS legs, or FILE=K (default: fitted to sigma against u)")
+    return pi
+
+
+def _add_predict(sub):
     pq = sub.add_parser("predict", help="replay given parameters over measured legs (no refit)",
                         description=cmd_predict.__doc__)
     pq.add_argument("inputs", nargs="+", help="data folder(s) and/or CSV files")
@@ -369,10 +399,7 @@ def _parser():
     pq.add_argument("--out", required=True, help="folder for the predicted paths, prediction.json and figures")
     pq.add_argument("--tol", type=float, default=1e-6)
     pq.add_argument("--no-figures", action="store_true")
-    for p in (pp, pr, pc, pv, pi, pq):
-        p.add_argument("--force", action="store_true", help="replace existing output files")
-    sub.add_parser("dem", help="the LIGGGHTS deck (see infilljoint dem --help)", add_help=False)
-    return ap
+    return pq
 
 
 def _check_numbers(a) -> None:

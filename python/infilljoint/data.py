@@ -125,6 +125,26 @@ def load_path(src, kind: str, name: str | None = None, stiffness: float | None =
     if name is None:
         name = str(src) if isinstance(src, (str, Path)) else getattr(src, "name", f"<{kind} array>")
     d = _as_arrays(src, name)
+    _check_columns(d, name)
+    if stiffness is None and isinstance(src, PathData):
+        stiffness = src.stiffness
+    p = PathData(name, kind, d["gamma"], d["u"], d["tau"], d["sigma"], float(stiffness or 0.0), dict(info or {}),
+                 weight=float((info or {}).get("weight", getattr(src, "weight", 1.0))))
+    _monotonic_control(p)
+    if kind == "CNS" and not (p.stiffness >= 0.0 and math.isfinite(p.stiffness)):
+        raise ValueError(f"{name}: CNS needs a normal stiffness K >= 0, got {p.stiffness}")
+    _check_normal_sign(p)
+    if p.sigma.max() <= 0.0 and p.sigma.min() < 0.0:
+        raise Refusal(f"{name}: sigma: negative on every row (largest {p.sigma.max():g}); compression is "
+                      "positive in this layout (the paper's signs)")
+    if isinstance(src, (str, Path)) and np.abs(p.sigma).max() > MAX_SIGMA_MPA:
+        raise Refusal(f"{name}: sigma_MPa: reaches {np.abs(p.sigma).max():g}, above {MAX_SIGMA_MPA:g}: the "
+                      "layout is in MPa and mm (these values look like kPa or Pa)")
+    return p
+
+
+def _check_columns(d: dict, name: str) -> None:
+    """All columns of the same length, finite, at least MIN_POINTS rows."""
     n = {k: len(v) for k, v in d.items()}
     if len(set(n.values())) != 1:
         raise ValueError(f"{name}: columns have different lengths {n}")
@@ -135,10 +155,13 @@ def load_path(src, kind: str, name: str | None = None, stiffness: float | None =
     rows = len(d["gamma"])
     if rows < MIN_POINTS:
         raise ValueError(f"{name}: too few points: {rows} rows, calibration needs at least {MIN_POINTS}")
-    if stiffness is None and isinstance(src, PathData):
-        stiffness = src.stiffness
-    p = PathData(name, kind, d["gamma"], d["u"], d["tau"], d["sigma"], float(stiffness or 0.0), dict(info or {}),
-                 weight=float((info or {}).get("weight", getattr(src, "weight", 1.0))))
+
+
+def _monotonic_control(p: PathData) -> None:
+    """The control variable (u for CTD, gamma otherwise) moves one way: a
+    jitter within MONOTONIC_JITTER of its span is smoothed out in p, a larger
+    step back refused."""
+    name, kind = p.name, p.kind
     c = p.control
     cname = "u" if kind == "CTD" else "gamma"
     dc = np.diff(c)
@@ -162,16 +185,6 @@ def load_path(src, kind: str, name: str | None = None, stiffness: float | None =
             p.u = env
         else:
             p.gamma = env
-    if kind == "CNS" and not (p.stiffness >= 0.0 and math.isfinite(p.stiffness)):
-        raise ValueError(f"{name}: CNS needs a normal stiffness K >= 0, got {p.stiffness}")
-    _check_normal_sign(p)
-    if p.sigma.max() <= 0.0 and p.sigma.min() < 0.0:
-        raise Refusal(f"{name}: sigma: negative on every row (largest {p.sigma.max():g}); compression is "
-                      "positive in this layout (the paper's signs)")
-    if isinstance(src, (str, Path)) and np.abs(p.sigma).max() > MAX_SIGMA_MPA:
-        raise Refusal(f"{name}: sigma_MPa: reaches {np.abs(p.sigma).max():g}, above {MAX_SIGMA_MPA:g}: the "
-                      "layout is in MPa and mm (these values look like kPa or Pa)")
-    return p
 
 
 def _check_normal_sign(p: PathData) -> None:

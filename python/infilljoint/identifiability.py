@@ -90,6 +90,25 @@ def bound_warnings(free, act, x, lo, hi) -> list:
     return out
 
 
+def _collinear(Js, cn, live: list, free: list, diagnosis: dict) -> set:
+    """The indices among `live` whose normalised sensitivity columns of Js
+    (norms cn) are collinear (a singular value below 1e-3 of the largest);
+    their diagnosis names the others of the group."""
+    collinear = set()
+    if len(live) > 1:
+        A = Js[:, live] / cn[live]
+        _, sv, vt = np.linalg.svd(A, full_matrices=False)
+        for k, sval in enumerate(sv):
+            if sval < 1e-3 * sv[0]:
+                group = np.flatnonzero(np.abs(vt[k]) > 0.2)
+                for jj in group:
+                    i = live[jj]
+                    collinear.add(i)
+                    others = [free[live[o]] for o in group if live[o] != i]
+                    diagnosis[free[i]] = "collinear at the optimum with " + (", ".join(others) or "others")
+    return collinear
+
+
 def identifiability(J, xs, x, r, free, held: dict) -> dict:
     """From the Jacobian J at the optimum x (residuals r): the undetermined
     parameters (held at the start, see _undetermined_at_start; or, among
@@ -106,18 +125,7 @@ def identifiability(J, xs, x, r, free, held: dict) -> dict:
     for i in zero:
         diagnosis[free[i]] = "no sensitivity at the optimum"
     live = [i for i in fitted if i not in zero]
-    collinear = set()
-    if len(live) > 1:
-        A = Js[:, live] / cn[live]
-        _, sv, vt = np.linalg.svd(A, full_matrices=False)
-        for k, sval in enumerate(sv):
-            if sval < 1e-3 * sv[0]:
-                group = np.flatnonzero(np.abs(vt[k]) > 0.2)
-                for jj in group:
-                    i = live[jj]
-                    collinear.add(i)
-                    others = [free[live[o]] for o in group if live[o] != i]
-                    diagnosis[free[i]] = "collinear at the optimum with " + (", ".join(others) or "others")
+    collinear = _collinear(Js, cn, live, free, diagnosis)
     zero = sorted(set(held) | zero)
     undet = [free[i] for i in sorted(set(zero) | collinear)]
     det_idx = [i for i in range(n) if free[i] not in undet]

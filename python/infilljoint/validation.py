@@ -312,8 +312,9 @@ def _worst(table: list) -> float:
     return max((w if math.isfinite(w) else float("inf")) for w in ws) if ws else float("nan")
 
 
-def run_validation(data_dir, out, *, cnl_calibration=None, extended=False, free=None, hold=None,
-                   fix_constants=True, tol=1e-6, max_points=60, figures=True, start=None, log=None) -> dict:
+def run_validation(data_dir, out, *, cnl_calibration=None, extended=False,  # noqa: PLR0913  (validate's options)
+                   free=None, hold=None, fix_constants=True, tol=1e-6, max_points=60, figures=True, start=None,
+                   log=None) -> dict:
     """Calibrate on the calibration legs of data_dir, predict the validation
     legs, compare with the paper's DEM, write figures, JSON and Markdown to
     `out`. Models, side by side: the paper's relation (always), the extended
