@@ -28,7 +28,7 @@ class CliHelpDirective(SphinxDirective):
             raise ExtensionError(f"cli-help: only infilljoint's commands, not {words[0]!r}")
         env = dict(os.environ, COLUMNS="100")  # argparse wraps at COLUMNS
         r = subprocess.run([sys.executable, "-m", "infilljoint.cli", *words[1:], "--help"],
-                           capture_output=True, text=True, env=env, timeout=60)
+                           capture_output=True, text=True, env=env, timeout=60, check=False)
         if r.returncode != 0:
             raise ExtensionError(f"cli-help: `{' '.join(words)} --help` exited {r.returncode}: {r.stderr[-300:]}")
         return [nodes.literal_block(r.stdout, r.stdout)]

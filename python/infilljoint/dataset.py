@@ -55,16 +55,15 @@ class Dataset:
             A leg that does not load (naming it), a CNS item without K.
         """
         legs = []
-        for kind, items in (("CND", cnd), ("CTD", ctd), ("CNL", cnl), ("CNS", cns)):
-            if items is None:
+        for kind, given in (("CND", cnd), ("CTD", ctd), ("CNL", cnl), ("CNS", cns)):
+            if given is None:
                 continue
-            pair = (kind == "CNS" and isinstance(items, tuple) and len(items) == 2
-                    and isinstance(items[1], (int, float)) and not isinstance(items[1], bool))
-            if pair or isinstance(items, (str, Path, dict, PathData)) or (
-                    isinstance(items, np.ndarray) and items.ndim == 2):
-                items = [items]
-            for i, it in enumerate(items):
-                K = None
+            pair = (kind == "CNS" and isinstance(given, tuple) and len(given) == 2
+                    and isinstance(given[1], (int, float)) and not isinstance(given[1], bool))
+            one = pair or isinstance(given, (str, Path, dict, PathData)) or (
+                isinstance(given, np.ndarray) and given.ndim == 2)
+            for i, item in enumerate([given] if one else given):
+                it, K = item, None
                 if kind == "CNS" and isinstance(it, tuple):
                     if len(it) != 2:
                         raise ValueError(f"cns[{i}]: must be (file_or_array, K), got a tuple of {len(it)}")

@@ -74,7 +74,7 @@ def check_new(files: Iterable, force: bool, what: str = "--out") -> list:
         check_folder(f.parent, what)
         if f.is_symlink():
             if not force:
-                raise Refusal(f"{f}: {what}: is a symbolic link (to {os.readlink(f)}); not written through "
+                raise Refusal(f"{f}: {what}: is a symbolic link (to {f.readlink()}); not written through "
                               "(--force replaces the link itself, never its target)")
         elif f.is_dir():
             raise Refusal(f"{f}: {what}: a folder is in the way of an output file")
@@ -173,7 +173,7 @@ def staged():
     with signals_deferred():   # a Ctrl-C now waits for the last rename: the set is whole either way
         try:
             while todo:
-                os.replace(*todo[0])
+                Path(todo[0][0]).replace(todo[0][1])
                 todo.pop(0)
         finally:          # a rename that failed: the temporaries not renamed go
             for tmp, _ in todo:
@@ -217,12 +217,12 @@ def atomic_output(path):
         fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}")
         os.close(fd)
         tmp = Path(name)
-        os.chmod(tmp, 0o666 & ~_umask())
+        tmp.chmod(0o666 & ~_umask())
         yield tmp
         if _STAGES:
             _STAGES[-1].append((tmp, path))
         else:
-            os.replace(tmp, path)
+            tmp.replace(path)
     except OSError as e:
         if tmp is not None:
             _discard(tmp)

@@ -120,7 +120,7 @@ def exit_at_once(cleanup) -> None:
     --------
     >>> ProcessPoolExecutor(2, initializer=own_worker)   # doctest: +SKIP
     """
-    global _AT_ONCE
+    global _AT_ONCE  # noqa: PLW0603  (one flag per process, read by the signal handlers: no object to hold it)
     _AT_ONCE = True
 
     def on_signal(signum, _frame):

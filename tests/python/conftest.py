@@ -1,9 +1,10 @@
 import os
 import sys
+from pathlib import Path
 
 from hypothesis import settings
 
-sys.path.insert(0, os.path.dirname(__file__))
+sys.path.insert(0, str(Path(__file__).parent))
 
 # Reproducible by default (CI); IJ_HYPOTHESIS=explore for fresh random examples.
 settings.register_profile("ci", derandomize=True, deadline=None)

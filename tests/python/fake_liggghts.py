@@ -49,8 +49,8 @@ def raw_rows(kind, p, n=30, g0=0.0, u0=0.0):
 def main(argv):
     calls = os.environ.get("FAKE_CALLS")
     if calls:
-        with open(calls, "a") as f:
-            f.write(f"{os.getcwd()} {' '.join(argv)}\n")
+        with Path(calls).open("a") as f:
+            f.write(f"{Path.cwd()} {' '.join(argv)}\n")
     kb = int(os.environ.get("FAKE_STDERR_KB", "0"))
     if kb:
         for _ in range(kb):
@@ -62,11 +62,14 @@ def main(argv):
         return 0
     driver = Path(argv[argv.index("-in") + 1])
     screen = Path(argv[argv.index("-screen") + 1])
-    text = driver.read_text()
-    scr = open(screen, "w")
+    with screen.open("w") as scr:
+        return _respond(driver, driver.read_text(), scr)
+
+
+def _respond(driver, text, scr):
+    """What LIGGGHTS would do with the driver `driver` (its text `text`), the screen output to `scr`."""
     if os.environ.get("FAKE_FAIL") and os.environ["FAKE_FAIL"] in str(driver.absolute()):
         scr.write("ERROR: fake failure\n")
-        scr.close()
         return 1
     if os.environ.get("FAKE_SLEEP") and os.environ["FAKE_SLEEP"] in driver.name:
         child = subprocess.Popen(["sleep", "120"])
@@ -92,7 +95,6 @@ def main(argv):
             scr.write(f"LEGEND {p['leg']}\n")
         for m in re.finditer(r"^write_restart (\S+)$", text, re.M):
             Path(m.group(1)).write_text("restart")
-    scr.close()
     return 0
 
 

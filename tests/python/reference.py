@@ -151,8 +151,11 @@ def reference_shear(p, tau0, sigma0, gamma_total, h, K=None):
         if zone in nxt:
             new, k = nxt[zone]
             if z1[0] - k * z1[1] >= 0.0:  # crossed the switch inside this step
-                frac = brentq(lambda th, k=k, zone=zone, z=z, hh=hh: (lambda y: y[0] - k * y[1])(_rk4(c, zone, z, th * hh, K)),
-                              0.0, 1.0, xtol=1e-15)
+                def past_switch(th, k=k, zone=zone, z=z, hh=hh):  # > 0 beyond the switch tau = k sigma
+                    y = _rk4(c, zone, z, th * hh, K)
+                    return y[0] - k * y[1]
+
+                frac = brentq(past_switch, 0.0, 1.0, xtol=1e-15)
                 z = _rk4(c, zone, z, frac * hh, K)
                 z[0] = k * z[1]
                 g += frac * hh

@@ -85,7 +85,7 @@ def test_resume_with_damping_reruns_the_branches_not_the_sample(fake, tmp_path):
         assert _run(["--keep-work"], out) == 0
         n = len(_branches_run(fake))
         fake.unlink()
-        with open(decks / "damping.in", "a") as f:
+        with (decks / "damping.in").open("a") as f:
             f.write("# an edit\n")
         assert _run(["--resume", "--keep-work"], out) == 0
         assert _branches_run(fake) == []                         # undamped branches kept
@@ -99,7 +99,7 @@ def test_resume_with_damping_reruns_the_branches_not_the_sample(fake, tmp_path):
         assert _run(["--resume", "--keep-work", "--set", "damping_nonviscous=0.2"], out) == 0
         assert _branches_run(fake) == []
         fake.unlink()
-        with open(decks / "damping.in", "a") as f:
+        with (decks / "damping.in").open("a") as f:
             f.write("# another edit\n")
         assert _run(["--resume", "--keep-work", "--set", "damping_nonviscous=0.2"], out) == 0
         assert len(_branches_run(fake)) == n

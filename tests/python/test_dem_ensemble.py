@@ -55,7 +55,7 @@ def test_two_seeds_on_two_workers_resume_and_keep_their_folders(fake, tmp_path, 
     files = {e["file"] for e in index}
     assert {"cnl_sigma05.csv", "cns_sigma05_K20.csv", "reversal_cnl_sigma05.csv", "ctd_virgin_load.csv"} <= files
     header, A = _read(out / "reversal_cnl_sigma05.csv")
-    assert header == "gamma_mm,u_mm,tau_MPa,sigma_MPa".split(",") + STD_HEADER.split(",")
+    assert header == ["gamma_mm", "u_mm", "tau_MPa", "sigma_MPa"] + STD_HEADER.split(",")
     # the stand-in ignores the seed: the mean is each seed's leg, the spread zero; the
     # reversal leg goes 0 -> 0.4 -> 0.2 -> 0.6 (paper mm x the length scale)
     g = A[:, 0]
@@ -200,7 +200,7 @@ def _seed_folder(d: Path, legs: dict):
     d.mkdir(parents=True)
     index = []
     for name, (kind, rows) in legs.items():
-        with open(d / f"{name}.csv", "w") as f:
+        with (d / f"{name}.csv").open("w") as f:
             f.write("gamma_mm,u_mm,tau_MPa,sigma_MPa\n")
             for r in rows:
                 f.write(",".join(f"{x:.12g}" for x in r) + "\n")

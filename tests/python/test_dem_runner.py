@@ -117,7 +117,7 @@ def test_large_stderr_does_not_deadlock(tmp_path):
     """More than a pipe buffer (64 kB) of LIGGGHTS output: the run still finishes (output goes to files)."""
     work = tmp_path / "work"
     env = dict(os.environ, FAKE_STDERR_KB="256")
-    r = subprocess.run([sys.executable, "-c", _one_job_script(work, "a")], env=env, timeout=60)
+    r = subprocess.run([sys.executable, "-c", _one_job_script(work, "a")], env=env, timeout=60, check=False)
     assert r.returncode == 0
     assert (work / "br_a.stderr").stat().st_size >= 256 * 1024
 
@@ -267,7 +267,7 @@ def test_resume_follows_the_deck_contents_not_its_path(fake, tmp_path, monkeypat
     assert _run(["--resume", "--keep-work"], out) == 0
     assert _branches_run(fake) == []
     fake.unlink()
-    with open(decks[1] / "leg_shear.in", "a") as f:
+    with (decks[1] / "leg_shear.in").open("a") as f:
         f.write("# an edit\n")
     assert _run(["--resume", "--keep-work"], out) == 0
     assert len(_branches_run(fake)) == n_branches

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -108,7 +109,7 @@ def test_shear_legs_get_their_own_gains_and_the_sample_does_not_depend_on_them()
 
 
 def _raw(path, rows, start=None, end=None):
-    with open(path, "w") as f:
+    with Path(path).open("w") as f:
         if start:
             f.write(" ".join(map(str, start)) + "\n")
         for r in rows:

@@ -53,7 +53,7 @@ needs_liggghts = pytest.mark.skipif(
 
 
 def read_csv(path):
-    with open(path) as f:
+    with Path(path).open() as f:
         rows = list(csv.reader(f))
     assert rows[0] == ["gamma_mm", "u_mm", "tau_MPa", "sigma_MPa"], path
     return np.array([[float(x) for x in r] for r in rows[1:]])

@@ -72,7 +72,7 @@ def _commits_named(text: str) -> list[str]:
     found = []
     for w in sorted(words):
         r = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--verify", "--quiet", f"{w}^{{commit}}"],
-                           capture_output=True, text=True)
+                           capture_output=True, text=True, check=False)
         if r.returncode == 0:
             found.append(w)
     return found
@@ -91,6 +91,7 @@ def test_user_page_holds_no_history(page):
 
 def test_history_check_can_fail():
     assert HISTORY.search("as measured in issue 9, item 3")
-    head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short=7", "HEAD"], capture_output=True, text=True)
+    head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short=7", "HEAD"], capture_output=True, text=True,
+                          check=False)
     if head.returncode == 0:
         assert _commits_named(f"see {head.stdout.strip()}") == [head.stdout.strip()]

@@ -77,7 +77,7 @@ def _reap(tmp_path):
     _STARTED.clear()
     for pid, _pp, g in _procs():
         with contextlib.suppress(OSError):
-            if os.readlink(f"/proc/{pid}/cwd").startswith(str(tmp_path)):
+            if str(Path(f"/proc/{pid}/cwd").readlink()).startswith(str(tmp_path)):
                 os.killpg(g, signal.SIGKILL)
 
 

@@ -150,10 +150,9 @@ def test_a_failed_write_leaves_nothing_and_names_the_file(tmp_path):
     out = tmp_path / "o"
     out.mkdir()
     (out / "a.csv").write_text("earlier")
-    with pytest.raises(OSError, match=r"a\.csv: cannot write it") as e:
-        with atomic_output(out / "a.csv") as tmp:
-            tmp.write_text("half")
-            raise OSError(errno.ENOSPC, "No space left on device")
+    with pytest.raises(OSError, match=r"a\.csv: cannot write it") as e, atomic_output(out / "a.csv") as tmp:
+        tmp.write_text("half")
+        raise OSError(errno.ENOSPC, "No space left on device")
     assert e.value.errno == errno.ENOSPC and "[Errno 28]" in str(e.value)
     assert (out / "a.csv").read_text() == "earlier" and _temporaries(out) == []
     with pytest.raises(KeyboardInterrupt), staged():    # a set: all or nothing
@@ -231,7 +230,7 @@ def test_a_real_write_failure_leaves_no_partial_set(tmp_path):
             "resource.setrlimit(resource.RLIMIT_FSIZE, (20000, 20000))\n"
             "from infilljoint.cli import main\n"
             f"sys.exit(main(['paper', '--out', {str(out)!r}, '--no-dem', '--points', '50']))\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False)
     assert r.returncode == 2, r.stderr
     err = r.stderr.strip()
     assert len(err.splitlines()) == 1 and "fig14_cnd.png" in err and f"[Errno {errno.EFBIG}]" in err, err

@@ -95,7 +95,7 @@ def test_pure_python_parts_import_without_the_core():
         "from infilljoint.dem.run import run_all\n"
         "assert infilljoint.features.paper_u_at(20.0) == 0.58\n"
         "try:\n    infilljoint.Parameters\nexcept ImportError as e:\n    print('ImportError', e)\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=False)
     assert r.returncode == 0, r.stderr
     assert "ImportError infilljoint.Parameters needs the compiled module" in r.stdout
 

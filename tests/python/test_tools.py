@@ -25,7 +25,7 @@ esac
 def _needs_no_apt() -> bool:
     """setup.sh installs Debian packages when these are missing: not in a test."""
     return (Path("/usr/include/eigen3/Eigen/Core").exists() and shutil.which("g++") and shutil.which("cmake")
-            and subprocess.run(["python3", "-c", "import ensurepip"], capture_output=True).returncode == 0)
+            and subprocess.run(["python3", "-c", "import ensurepip"], capture_output=True, check=False).returncode == 0)
 
 
 @pytest.fixture
@@ -53,7 +53,8 @@ def _setup(tree) -> tuple[str, int]:
     log = tree / ".venv" / "calls.log"
     before = log.read_text().count("pip install") if log.exists() else 0
     env = dict(os.environ, IJ_NO_DEM="1", CI="")
-    r = subprocess.run(["bash", "tools/setup.sh"], cwd=tree, capture_output=True, text=True, env=env, timeout=60)
+    r = subprocess.run(["bash", "tools/setup.sh"], cwd=tree, capture_output=True, text=True, env=env, timeout=60,
+                       check=False)
     assert r.returncode == 0, r.stderr
     return r.stdout, log.read_text().count("pip install") - before
 

@@ -94,7 +94,7 @@ def collect(branches, work: Path, out: Path, lam: float = 1.0):
         series[name] = (A, E, info)
         conv = np.column_stack([A[:, 0] * 1e3, A[:, 1] * 1e3, A[:, 2] / 1e6,
                                 A[:, 3] / 1e6])
-        with atomic_output(out / f"{name}.csv") as tmp, open(tmp, "w") as f:
+        with atomic_output(out / f"{name}.csv") as tmp, tmp.open("w") as f:
             f.write(CSV_HEADER + "\n")
             for r in conv:
                 f.write(",".join(f"{x + 0.0:.6g}" for x in r) + "\n")

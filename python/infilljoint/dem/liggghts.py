@@ -30,9 +30,8 @@ TERM_GRACE_S = 5.0      # SIGTERM, then SIGKILL after this
 
 
 def find_liggghts():
-    exe = os.environ.get("INFILLJOINT_LIGGGHTS") or shutil.which("liggghts") \
+    return os.environ.get("INFILLJOINT_LIGGGHTS") or shutil.which("liggghts") \
         or shutil.which("lmp_auto")
-    return exe
 
 
 def _probe(cmd) -> str:
@@ -41,7 +40,7 @@ def _probe(cmd) -> str:
     try:
         with tempfile.TemporaryDirectory(prefix="infilljoint_probe_") as td:
             return subprocess.run(cmd, cwd=td, stdin=subprocess.DEVNULL, capture_output=True,
-                                  text=True, timeout=30).stdout
+                                  text=True, timeout=30, check=False).stdout
     except (OSError, subprocess.SubprocessError):
         return ""
 
@@ -173,7 +172,7 @@ def run_liggghts(exe, driver: Path, workdir: Path, np_procs: int, label: str, qu
         cmd = _mpirun_command(np_procs) + cmd
     t0 = time.time()
     # deferred: a signal between the start and _LIVE.add would leave this group running
-    with signals_deferred(), open(stdout, "w") as out, open(stderr, "w") as err:
+    with signals_deferred(), Path(stdout).open("w") as out, Path(stderr).open("w") as err:
         proc = subprocess.Popen(cmd, cwd=workdir, stdin=subprocess.DEVNULL, stdout=out,
                                 stderr=err, start_new_session=True)
         _LIVE.add(proc)
@@ -184,7 +183,7 @@ def _tail(path: Path, n: int) -> str:
     """The last n bytes of a text file, stripped ("" if it does not exist)."""
     if not path.exists():
         return ""
-    with open(path, "rb") as f:
+    with path.open("rb") as f:
         f.seek(max(path.stat().st_size - n, 0))
         return f.read().decode(errors="replace").strip()
 
@@ -218,7 +217,7 @@ class Job:
     def _read(self):
         if not self.screen.exists():
             return
-        with open(self.screen, errors="replace") as f:
+        with self.screen.open(errors="replace") as f:
             f.seek(self.pos)
             chunk = f.read()
             self.pos = f.tell()

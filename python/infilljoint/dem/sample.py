@@ -42,7 +42,7 @@ def generate_sample(cfg: Config, path: Path):
             break
         else:
             raise RuntimeError("could not place particle; lower phi_init")
-    with atomic_output(path) as tmp, open(tmp, "w") as f:
+    with atomic_output(path) as tmp, tmp.open("w") as f:
         f.write("infilljoint DEM sample (random gas)\n\n")
         f.write(f"{n} atoms\n{len(radii)} atom types\n\n")
         f.write(f"0 {box[0]:.10g} xlo xhi\n0 {box[1]:.10g} ylo yhi\n"
@@ -64,7 +64,7 @@ def write_props(cfg: Config, folder: Path):
         vals = " ".join(f"{v:.10g}" for v in M.ravel())
         return f"fix m_{name} all property/global {name} peratomtypepair {n} {vals}\n"
 
-    with atomic_output(folder / "props.in") as tmp, open(tmp, "w") as f:
+    with atomic_output(folder / "props.in") as tmp, tmp.open("w") as f:
         f.write("# contact-law properties written by infilljoint.dem\n")
         f.write(mat("LoadingStiffness", kn))
         f.write(mat("UnloadingStiffness", cfg.K_unload))
@@ -85,9 +85,9 @@ def write_props(cfg: Config, folder: Path):
         f.write(mat("betaeff", 0.0))
         f.write("fix m_dex all property/global overlapExponent scalar 1.0\n")
         f.write("fix m_cex all property/global adhesionExponent scalar 1.0\n")
-    with atomic_output(folder / "fric0.in") as tmp, open(tmp, "w") as f:
+    with atomic_output(folder / "fric0.in") as tmp, tmp.open("w") as f:
         f.write(mat("coefficientFriction", math.tan(math.radians(cfg.phi_compact_deg))))
-    with atomic_output(folder / "fric.in") as tmp, open(tmp, "w") as f:
+    with atomic_output(folder / "fric.in") as tmp, tmp.open("w") as f:
         f.write(mat("coefficientFriction", math.tan(math.radians(cfg.phi_micro_deg))))
     return kn, rmu
 

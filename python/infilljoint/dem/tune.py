@@ -97,7 +97,7 @@ def _one_run(args):
                     "error": f"{d} exists and is not a finished run of these settings: left as it is "
                              "(remove it to run it again, or give another --out)"}
         d.mkdir(parents=True)
-        with open(d / "run.log", "w") as log, contextlib.redirect_stdout(log):
+        with (d / "run.log").open("w") as log, contextlib.redirect_stdout(log):
             try:     # resume: --only needs it; on an empty folder it prepares the sample
                 rc = run_all(cfg, d, quiet=True, resume=True, only_branches=list(TUNE_BRANCHES))
             except (LiggghtsError, Refusal) as e:   # one failed run does not stop the study
