@@ -124,13 +124,15 @@ def test_the_seed_runs_end_with_the_ensemble(tmp_path, sig):
         pids = [p for s in (1, 2) for p in _pids(out / f"seed{s}" / "work")]
         runs = [int(Path(f"/proc/{p}/stat").read_text().split(")")[-1].split()[1]) for p in pids[::2]]
         proc.send_signal(sig)
-        assert proc.wait(120) == 128 + sig
+        _, err = proc.communicate(timeout=120)    # closes the pipe (an open one is a ResourceWarning)
+        assert proc.returncode == 128 + sig, err
     finally:
         if proc.poll() is None:
             proc.kill()
+            proc.communicate()
     time.sleep(0.5)
     assert not any(_alive(p) for p in pids + runs), (pids, runs)
-    assert "the same command resumes" in proc.stderr.read()
+    assert "the same command resumes" in err
     assert json.loads((out / "metadata.json").read_text())["seeds_unfinished"] == [1, 2]
 
 

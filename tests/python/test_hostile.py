@@ -72,6 +72,9 @@ def test_batch_equals_batch_of_one_bit_for_bit():
             assert ob[0] == op[i]
 
 
+# Steps this small may end with IJ_W_TOLERANCE (state advanced, within the domain: a RuntimeWarning);
+# the check here is the tangent's finiteness, so that one warning is let through, any other fails.
+@pytest.mark.filterwarnings("ignore:.*tolerance not met within the work bound:RuntimeWarning")
 @pytest.mark.parametrize("d", [(5e-324, 0.0), (0.0, 5e-324), (1e-200, -3e-201), (-1e-110, 1e-110)])
 def test_tangent_finite_for_tiny_increments(d):
     # was: all NaN with a success status (|d|^-3 overflowed)
