@@ -196,7 +196,8 @@ def test_cli_calibrate_on_folder(tmp_path, capsys):
     from infilljoint.cli import main
 
     d = synthetic_dataset(tmp_path / "data", noise=0.005, points=15)
-    rc = main(["calibrate", str(d), "--free", "N_gamma0,G_gamma0,phi_deg", "--out", str(tmp_path)])
+    # --no-figures: 90 % of the command's time; calibrate's figures are test_lab_data's
+    rc = main(["calibrate", str(d), "--free", "N_gamma0,G_gamma0,phi_deg", "--out", str(tmp_path), "--no-figures"])
     out = capsys.readouterr().out
     assert rc == 0 and "Table 2" in out and "N_gamma0" in out
     assert json.loads((tmp_path / "calibration.json").read_text())["free"] == ["N_gamma0", "G_gamma0", "phi_deg"]

@@ -161,7 +161,9 @@ def test_calibrate_uses_every_leg_given(tmp_path, capsys, lab):
     """Was: "2 CND, 1 CTD, 0 CNL" on a lab folder: the only CNL leg silently left out.
     A missing --out folder is created (after the fit, not before)."""
     out = tmp_path / "new" / "folder"
-    rc = main(["calibrate", str(lab), "--free", "N_gamma0,G_gamma0,phi_deg", "--max-points", "12", "--out", str(out)])
+    # --no-figures: the figures of calibrate are test_lab_data's (worked example, no empty panel)
+    rc = main(["calibrate", str(lab), "--free", "N_gamma0,G_gamma0,phi_deg", "--max-points", "12", "--out", str(out),
+               "--no-figures"])
     text = capsys.readouterr().out
     assert rc == 0
     assert "calibration legs: 1 CTD, 2 CND, 1 CNL, 0 CNS" in text

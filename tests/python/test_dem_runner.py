@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from infilljoint.dem import main as dem_main
+from infilljoint.dem import liggghts, main as dem_main
 from infilljoint.dem.config import Config
 from infilljoint.dem.liggghts import LiggghtsError, liggghts_version, run_jobs
 
@@ -33,6 +33,9 @@ def fake(tmp_path, monkeypatch):
     monkeypatch.setenv("FAKE_CALLS", str(calls))
     for k in ("FAKE_FAIL", "FAKE_SLEEP", "FAKE_STDERR_KB"):
         monkeypatch.delenv(k, raising=False)
+    # the stand-in ends at once: polling its jobs every 0.5 s (LIGGGHTS runs take minutes)
+    # would be most of a test's time
+    monkeypatch.setattr(liggghts, "POLL_S", 0.02)
     return calls
 
 
