@@ -5,10 +5,11 @@
 // With the extensions the flow depends on the point through the law
 // L(sigma, slide) (Model::extended_law) and carries the accumulated sliding
 // as a third integrated component: y = (tau', w, slide) of the oriented
-// frame. The formulas of Model::extended_law, oriented_moduli and
-// ModeFlow::flow_for / flow / h_of (moduli.hpp, flow.hpp, events.hpp) are
-// evaluated here in forward-mode dual numbers over (tau', w, slide, dgamma,
-// du), operation for operation, so that the values are the integrator's
+// frame. Model::extended_law and oriented_moduli_of (moduli.hpp) are
+// templates on their scalar type, evaluated here in forward-mode dual
+// numbers (dual.hpp) over (tau', w, slide, dgamma, du); ModeFlow::flow_for /
+// flow / h_of (flow.hpp, events.hpp) are restated below operation for
+// operation, so that the values are the integrator's
 // (tests/cpp/test_tangent_extended.cpp checks them bit for bit) and the
 // partials their exact derivatives.
 #pragma once
@@ -17,130 +18,17 @@
 #include <algorithm>
 #include <cmath>
 
+#include "dual.hpp"
 #include "events.hpp"
 #include "flow.hpp"
 
 namespace infilljoint {
 namespace detail {
 
-// A value with its partials in the five inputs of one rate evaluation.
-struct Dual {
-  using Grad = Eigen::Matrix<double, 5, 1>;
-  double v = 0.0;
-  Grad d = Grad::Zero();
-  Dual() = default;
-  Dual(double value) : v(value) {}  // NOLINT: constants mix with duals in the formulas
-  static Dual variable(double value, int slot) { Dual r(value); r.d(slot) = 1.0; return r; }
-};
-enum DualSlot { dual_tau = 0, dual_w = 1, dual_slide = 2, dual_dgamma = 3, dual_du = 4 };
-
-inline Dual operator-(const Dual &a) { Dual r(-a.v); r.d = -a.d; return r; }
-inline Dual operator+(const Dual &a, const Dual &b) { Dual r(a.v + b.v); r.d = a.d + b.d; return r; }
-inline Dual operator-(const Dual &a, const Dual &b) { Dual r(a.v - b.v); r.d = a.d - b.d; return r; }
-inline Dual operator*(const Dual &a, const Dual &b) { Dual r(a.v * b.v); r.d = b.v * a.d + a.v * b.d; return r; }
-inline Dual operator/(const Dual &a, const Dual &b) {
-  Dual r(a.v / b.v);
-  r.d = (a.d - r.v * b.d) / b.v;
-  return r;
-}
-inline Dual operator+(const Dual &a, double b) { Dual r(a.v + b); r.d = a.d; return r; }
-inline Dual operator+(double a, const Dual &b) { Dual r(a + b.v); r.d = b.d; return r; }
-inline Dual operator-(const Dual &a, double b) { Dual r(a.v - b); r.d = a.d; return r; }
-inline Dual operator-(double a, const Dual &b) { Dual r(a - b.v); r.d = -b.d; return r; }
-inline Dual operator*(const Dual &a, double b) { Dual r(a.v * b); r.d = b * a.d; return r; }
-inline Dual operator*(double a, const Dual &b) { Dual r(a * b.v); r.d = a * b.d; return r; }
-inline Dual operator/(const Dual &a, double b) { Dual r(a.v / b); r.d = a.d / b; return r; }
-inline Dual operator/(double a, const Dual &b) { Dual r(a / b.v); r.d = (-r.v / b.v) * b.d; return r; }
-inline Dual exp(const Dual &a) { Dual r(std::exp(a.v)); r.d = r.v * a.d; return r; }
-inline Dual log10(const Dual &a) { Dual r(std::log10(a.v)); r.d = a.d / (a.v * std::log(10.0)); return r; }
-inline Dual tan(const Dual &a) { Dual r(std::tan(a.v)); r.d = (1.0 + r.v * r.v) * a.d; return r; }
-inline Dual pow(const Dual &a, double c) {
-  Dual r(std::pow(a.v, c));
-  r.d = a.v != 0.0 ? ((c * r.v / a.v) * a.d).eval() : Dual::Grad::Zero();
-  return r;
-}
-inline Dual fabs(const Dual &a) { return a.v < 0.0 ? -a : a; }
-inline Dual hypot(const Dual &a, const Dual &b) {
-  Dual r(std::hypot(a.v, b.v));
-  if (r.v > 0.0) r.d = (a.v / r.v) * a.d + (b.v / r.v) * b.d;
-  return r;
-}
-// std::max(a, 0.0) (its value: a itself at a = +-0). At a = 0 the slope of
-// a < 0: a pure normal increment (dgamma' = 0) follows the branch of
-// dgamma' < 0 (the forward-shear terms and the rule that forward shear stays
-// on the line act only for dgamma' > 0), so D is that side's derivative.
-inline Dual max0(const Dual &a) {
-  Dual r(a.v < 0.0 ? 0.0 : a.v);
-  if (a.v > 0.0) r.d = a.d;
-  return r;
-}
-
-// The law of Model::extended_law at (sigma, slide), in duals.
-struct DualLaw {
-  Dual t, G0, Gf, N_line, t_sigma, t_slide, t_cs;
-  double D_slope = 0.0;
-  Dual plastic_dilatancy(const Dual &x) const { return D_slope > 0.0 && x.v > t_cs.v ? D_slope * (x - t_cs) : Dual(0.0); }
-};
-
-inline Dual dual_normal_factor(const Model &m, const Dual &sigma) {
-  return sigma.v > 0.0 ? pow(sigma, m.p.normal_exponent) * m.inv_sigma_ref_n : Dual(0.0);
-}
-
-inline DualLaw dual_law(const Model &m, const Dual &sigma, const Dual &slide) {
-  const Parameters &p = m.p;
-  const Dual s = sigma.v >= 0.0 ? sigma : Dual(0.0);
-  const Dual y = s / p.sigma_ref;
-  const bool capped = y.v >= phi_sigma_cap;
-  const Dual phi = (p.phi_deg - p.dphi_deg * log10(1.0 + (capped ? Dual(phi_sigma_cap) : y))) * pi / 180.0;
-  const Dual tphi = tan(phi);
-  const Dual dtphi = capped ? Dual(0.0) : -(1.0 + tphi * tphi) * p.dphi_deg * pi / 180.0 /
-                                              (std::log(10.0) * (p.sigma_ref + s));
-  const Dual d = p.line_dilatancy > 0.0 ? p.line_dilatancy * exp(-slide / p.dilatancy_slide) : Dual(0.0);
-  DualLaw L;
-  L.t = tphi + p.stress_dilatancy * d;
-  const Dual yg = y.v >= 1e-3 ? y : Dual(1e-3);
-  L.G0 = p.G_gamma0_exponent != 0.0 ? p.G_gamma0 * pow(yg, p.G_gamma0_exponent) : Dual(p.G_gamma0);
-  L.Gf = p.G_gammaf_exponent != 0.0 ? p.G_gammaf * pow(yg, p.G_gammaf_exponent) : Dual(p.G_gammaf);
-  L.N_line = d * p.normal_unload_ratio * p.N_uf * dual_normal_factor(m, s);
-  L.t_sigma = L.t + s * dtphi;
-  L.t_slide = -s * p.stress_dilatancy * d / p.dilatancy_slide;
-  L.t_cs = tphi;
-  L.D_slope = p.dilatancy_below_line > 0.0 ? p.dilatancy_below_line / p.stress_dilatancy : 0.0;
-  return L;
-}
-
-// oriented_moduli(m, z, x, L) in duals: [[G_gamma, G_u], [N_gamma, N_u]] of P+ and P-.
-struct DualModuli {
-  Dual plus[2][2], minus[2][2];
-};
-inline DualModuli dual_moduli(const Model &m, Zone z, const Dual &x, const DualLaw &L) {
-  const Parameters &p = m.p;
-  const Dual f = (1.0 - exp(-x / L.t)) * m.inv_f_norm;
-  const double b = p.stiffness_decay_base;
-  const Dual Nu = (b * p.N_u0 - p.N_uf) / (b - 1.0) - (p.N_u0 - p.N_uf) / (b - 1.0) * exp(m.log_base * x / L.t);
-  Dual G_gamma_plus, N_gamma_plus, N_gamma_minus;
-  switch (z) {
-    case Zone::contractant:
-      G_gamma_plus = L.G0 - (L.G0 - L.Gf) * f;
-      N_gamma_plus = N_gamma_minus = Dual(-p.N_gamma0);
-      break;
-    case Zone::dilatant:
-      G_gamma_plus = L.G0 - (L.G0 - L.Gf) * f;
-      N_gamma_plus = Dual(p.N_gamma_dil);
-      N_gamma_minus = Dual(p.dilatancy_unload_ratio * p.N_gamma_dil);
-      break;
-    default:
-      G_gamma_plus = m.extended ? L.t_sigma * L.N_line + L.t_slide : Dual(0.0);
-      N_gamma_plus = L.N_line;
-      N_gamma_minus = Dual(p.dilatancy_unload_ratio * p.N_gamma_dil);
-      break;
-  }
-  DualModuli P;
-  P.plus[0][0] = G_gamma_plus; P.plus[0][1] = p.G_u_max_plus * f; P.plus[1][0] = N_gamma_plus; P.plus[1][1] = Nu;
-  P.minus[0][0] = L.G0; P.minus[0][1] = p.G_u_max_minus * f; P.minus[1][0] = N_gamma_minus;
-  P.minus[1][1] = p.normal_unload_ratio * Nu;
-  return P;
-}
+// The law and the moduli of the extended relation in dual numbers: the
+// templates of moduli.hpp, instantiated for Dual.
+using DualLaw = LawOf<Dual>;
+using DualModuli = ModuliOf<Dual>;
 
 // Flow (dtau', dsigma, ds, dslide) of ModeFlow::flow_for, in duals.
 struct DualFlow {
@@ -203,7 +91,7 @@ class ExtendedRates {
       case ev_leave_line: {
         // ModeEvents::stays_on_line: the larger of h_line and h_in crosses 0
         // (with line dilatancy under forward shear it never fires).
-        const DualModuli P = dual_moduli(m_, Zone::line, l.L.t, l.L);
+        const DualModuli P = oriented_moduli_of(m_, Zone::line, l.L.t, l.L);
         const DualFlow raw = flow_for(Mode::dilatant, P, l);
         Dual h_line = raw.dtau - l.L.t_sigma * raw.dsigma;
         if (m_.extended) h_line = h_line - l.L.t_slide * max0(l.dg);
@@ -253,14 +141,14 @@ class ExtendedRates {
     l.du = Dual::variable(du_, dual_du);
     l.tau = l.tau_raw.v > 0.0 ? l.tau_raw : Dual(0.0);
     l.sigma = !(l.w.v > 0.0) ? Dual(0.0) : (normal_only_ ? pow(l.w, 1.0 / (1.0 - n_)) : l.w);
-    l.L = dual_law(m_, l.sigma, slide);
+    l.L = m_.extended_law(l.sigma, slide);
     // Model::ratio: clamp(tau'/sigma, 0, t), 0 at sigma = 0
     if (!(l.sigma.v > 0.0)) l.x = Dual(0.0);
     else {
       const Dual r = l.tau / l.sigma;
       l.x = r.v < 0.0 ? Dual(0.0) : (l.L.t.v < r.v ? l.L.t : r);
     }
-    l.factor = dual_normal_factor(m_, l.sigma);
+    l.factor = m_.normal_factor(l.sigma);
     return l;
   }
 
@@ -298,8 +186,8 @@ class ExtendedRates {
   // ModeFlow::flow (straight control).
   DualFlow flow(Mode md, const Point_ &l) const {
     if (md == Mode::tc_slide) {
-      const DualModuli Pd = dual_moduli(m_, Zone::dilatant, Dual(m_.tc), l.L);
-      const DualModuli Pc = dual_moduli(m_, Zone::contractant, Dual(m_.tc), l.L);
+      const DualModuli Pd = oriented_moduli_of(m_, Zone::dilatant, Dual(m_.tc), l.L);
+      const DualModuli Pc = oriented_moduli_of(m_, Zone::contractant, Dual(m_.tc), l.L);
       const DualFlow fd = flow_for(Mode::dilatant, Pd, l), fc = flow_for(Mode::contractant, Pc, l);
       const Dual hd = fd.dtau - m_.tc * fd.dsigma, hc = fc.dtau - m_.tc * fc.dsigma;
       const Dual alpha = (hd.v - hc.v) != 0.0 ? hd / (hd - hc) : Dual(0.5);
@@ -310,7 +198,7 @@ class ExtendedRates {
       return r;
     }
     const Zone z = md == Mode::contractant ? Zone::contractant : (md == Mode::dilatant ? Zone::dilatant : Zone::line);
-    return flow_for(md, dual_moduli(m_, z, md == Mode::line ? l.L.t : l.x, l.L), l);
+    return flow_for(md, oriented_moduli_of(m_, z, md == Mode::line ? l.L.t : l.x, l.L), l);
   }
 
   Dual h_of(Mode md, const Point_ &l, const Dual &boundary) const {

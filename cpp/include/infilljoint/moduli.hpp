@@ -21,21 +21,49 @@ using Vector2 = Eigen::Vector2d;
 // tau/sigma = tan(phi), where N_gamma^+ = G_gamma^+ = 0.
 enum class Zone : unsigned char { contractant, dilatant, line };
 
+// The value of a scalar of the relation's formulas: the number itself, or
+// the value of a dual number (detail::primal(const Dual &), dual.hpp). The
+// formulas below are templates on their scalar type T (double for the
+// integrator, detail::Dual for the exact derivatives of the consistent
+// tangent, extended_rates.hpp): their branches test primal(x), so that both
+// take the same branch and the double path is the one written here.
+constexpr double primal(double x) noexcept { return x; }
+
+// Floor of sigma/sigma_ref in the power laws G_gamma0(sigma), G_gammaf(sigma)
+// of the extensions: the shear stiffness must not vanish at the apex (the
+// rotation of 3D shear and the elastic unloading need it > 0).
+constexpr double law_power_floor = 1e-3;
+
 // The constants of the moduli that the extensions make depend on the point
 // (sigma and the accumulated sliding on the line); with the extensions off
 // they are the model's constants (docs/theory.md, "Extensions").
-struct Law {
-  double t;        // tan of the Mohr-Coulomb line: tan(phi(sigma)) + beta d(slide)
-  double G0, Gf;   // G_gamma0(sigma), G_gammaf(sigma)
-  double N_line;   // N_gamma^+ on the line: d r_n N_uf (sigma/sigma_ref)^n
-  double t_sigma;  // d(sigma t)/dsigma: slope of the line in the (sigma, tau) plane
-  double t_slide;  // d(sigma t)/dslide (<= 0: softening with sliding)
-  double t_cs;     // tan(phi(sigma)): the critical-state line (t at zero dilatancy)
+template <class T>
+struct LawOf {
+  T t;        // tan of the Mohr-Coulomb line: tan(phi(sigma)) + beta d(slide)
+  T G0, Gf;   // G_gamma0(sigma), G_gammaf(sigma)
+  T N_line;   // N_gamma^+ on the line: d r_n N_uf (sigma/sigma_ref)^n
+  T t_sigma;  // d(sigma t)/dsigma: slope of the line in the (sigma, tau) plane
+  T t_slide;  // d(sigma t)/dslide (<= 0: softening with sliding)
+  T t_cs;     // tan(phi(sigma)): the critical-state line (t at zero dilatancy)
   double D_slope;  // b / beta: plastic dilatancy rate per unit of x above t_cs, below the line (0: off)
   // Plastic dilatancy rate -du_p/dgamma' of forward shear at ratio x below
   // the line (Rowe/Taylor's rule inverted: x = t_cs + beta D), 0 when off.
-  double plastic_dilatancy(double x) const noexcept { return D_slope > 0.0 && x > t_cs ? D_slope * (x - t_cs) : 0.0; }
+  T plastic_dilatancy(const T &x) const noexcept {
+    return D_slope > 0.0 && primal(x) > primal(t_cs) ? D_slope * (x - t_cs) : T(0.0);
+  }
 };
+using Law = LawOf<double>;
+
+// Eq. 24 as N(x) = N_a - N_b exp(ln(base) x / t): N(0) = N_u0, N(t) = N_uf.
+// The one place its coefficients are written (Model::normal_stiffness and
+// the explicit kernels' ExplicitConstants take them from here).
+struct NormalStiffnessCoefficients {
+  double N_a, N_b;
+};
+inline NormalStiffnessCoefficients eq24_coefficients(const Parameters &p) noexcept {
+  const double b = p.stiffness_decay_base;
+  return {(b * p.N_u0 - p.N_uf) / (b - 1.0), (p.N_u0 - p.N_uf) / (b - 1.0)};
+}
 
 // Constants of the explicit kernels (explicit.hpp), derived once when the
 // parameters are set so that no call repeats them.
@@ -57,9 +85,9 @@ struct ExplicitConstants {
   void set(const Parameters &p, double t_in, double tc_in, double inv_f_norm_in, double log_base,
            double inv_sigma_ref_n_in) {
     t = t_in; tc = tc_in; inv_t = 1.0 / t; lb_over_t = log_base / t; inv_f_norm = inv_f_norm_in;
-    const double b = p.stiffness_decay_base;
-    N_a = (b * p.N_u0 - p.N_uf) / (b - 1.0);
-    N_b = (p.N_u0 - p.N_uf) / (b - 1.0);
+    const NormalStiffnessCoefficients N = eq24_coefficients(p);
+    N_a = N.N_a;
+    N_b = N.N_b;
     n_exp = p.normal_exponent; inv_sigma_ref_n = inv_sigma_ref_n_in; stress_scale = p.sigma_ref;
     G0 = p.G_gamma0; dG = p.G_gamma0 - p.G_gammaf; Gup = p.G_u_max_plus; Gum = p.G_u_max_minus;
     N0 = p.N_gamma0; Ndil = p.N_gamma_dil; r_dil = p.dilatancy_unload_ratio; r_n = p.normal_unload_ratio;
@@ -80,6 +108,7 @@ struct Model {
   double inv_sigma_ref_n = 0;   // sigma_ref^-n, n = normal_exponent
   double stress_scale = 0;      // sigma_ref: absolute scale of the error norm
   double length_scale = 0;      // sigma_ref / N_u0: length scale of the error norm
+  NormalStiffnessCoefficients eq24{};  // N_a, N_b of N(x) (eq. 24)
   bool extended = false;        // an extension is on: law() depends on the point
   Law paper{};                  // the law of the paper's relation (constant)
   ExplicitConstants explicit_constants;  // of the batch and single-contact fast path
@@ -97,6 +126,7 @@ struct Model {
     inv_sigma_ref_n = std::pow(p.sigma_ref, -p.normal_exponent);
     stress_scale = p.sigma_ref;
     length_scale = p.sigma_ref / p.N_u0;
+    eq24 = eq24_coefficients(p);
     extended = p.extended();
     paper = Law{t, p.G_gamma0, p.G_gammaf, 0.0, t, 0.0, t, 0.0};
     explicit_constants.set(p, t, tc, inv_f_norm, log_base, inv_sigma_ref_n);
@@ -106,24 +136,29 @@ struct Model {
 
   // The law at normal stress sigma after sliding `slide` on the line.
   Law law(double sigma, double slide) const noexcept { return extended ? extended_law(sigma, slide) : paper; }
-  Law extended_law(double sigma, double slide) const noexcept {
-    const double s = std::max(sigma, 0.0);
-    const double y = s / p.sigma_ref;
-    const bool capped = y >= phi_sigma_cap;
-    const double phi = (p.phi_deg - p.dphi_deg * std::log10(1.0 + (capped ? phi_sigma_cap : y))) * pi / 180.0;
-    const double tphi = std::tan(phi);
+  // The extended relation's law at (sigma, slide), in scalar T (double, or
+  // detail::Dual for its derivatives).
+  template <class T>
+  LawOf<T> extended_law(const T &sigma, const T &slide) const noexcept {
+    using std::exp;
+    using std::log10;
+    using std::pow;
+    using std::tan;
+    const T s = primal(sigma) < 0.0 ? T(0.0) : sigma;  // std::max(sigma, 0.0)
+    const T y = s / p.sigma_ref;
+    const bool capped = primal(y) >= phi_sigma_cap;
+    const T phi = (p.phi_deg - p.dphi_deg * log10(1.0 + (capped ? T(phi_sigma_cap) : y))) * pi / 180.0;
+    const T tphi = tan(phi);
     // d tan(phi)/d sigma = sec^2(phi) dphi/dsigma
-    const double dtphi = capped ? 0.0 : -(1.0 + tphi * tphi) * p.dphi_deg * pi / 180.0 /
-                                            (std::log(10.0) * (p.sigma_ref + s));
-    const double d = p.line_dilatancy > 0.0 ? p.line_dilatancy * std::exp(-slide / p.dilatancy_slide) : 0.0;
-    Law L;
+    const T dtphi = capped ? T(0.0) : -(1.0 + tphi * tphi) * p.dphi_deg * pi / 180.0 /
+                                          (std::log(10.0) * (p.sigma_ref + s));
+    const T d = p.line_dilatancy > 0.0 ? p.line_dilatancy * exp(-slide / p.dilatancy_slide) : T(0.0);
+    LawOf<T> L;
     L.t = tphi + p.stress_dilatancy * d;
-    // Power laws of sigma/sigma_ref, floored at 1e-3 sigma_ref so that the
-    // shear stiffness does not vanish at the apex (the rotation of 3D shear
-    // and the elastic unloading need it > 0).
-    const double yg = std::max(y, 1e-3);
-    L.G0 = p.G_gamma0_exponent != 0.0 ? p.G_gamma0 * std::pow(yg, p.G_gamma0_exponent) : p.G_gamma0;
-    L.Gf = p.G_gammaf_exponent != 0.0 ? p.G_gammaf * std::pow(yg, p.G_gammaf_exponent) : p.G_gammaf;
+    // Power laws of sigma/sigma_ref, floored at law_power_floor sigma_ref.
+    const T yg = primal(y) < law_power_floor ? T(law_power_floor) : y;  // std::max(y, law_power_floor)
+    L.G0 = p.G_gamma0_exponent != 0.0 ? p.G_gamma0 * pow(yg, p.G_gamma0_exponent) : T(p.G_gamma0);
+    L.Gf = p.G_gammaf_exponent != 0.0 ? p.G_gammaf * pow(yg, p.G_gammaf_exponent) : T(p.G_gammaf);
     L.N_line = d * p.normal_unload_ratio * p.N_uf * normal_factor(s);
     L.t_sigma = L.t + s * dtphi;
     L.t_slide = -s * p.stress_dilatancy * d / p.dilatancy_slide;
@@ -140,18 +175,24 @@ struct Model {
   }
   double ratio(double tau_o, double sigma) const noexcept { return ratio(tau_o, sigma, paper); }
   // f(x) of eqs. 22-23: 0 at x = 0, 1 on the line x = t.
-  double hardening(double x, double tl) const noexcept { return (1.0 - std::exp(-x / tl)) * inv_f_norm; }
+  template <class T>
+  T hardening(const T &x, const T &tl) const noexcept {
+    using std::exp;
+    return (1.0 - exp(-x / tl)) * inv_f_norm;
+  }
   double hardening(double x) const noexcept { return hardening(x, t); }
   // N(x) of eq. 24 with base b: N(0) = N_u0, N(t) = N_uf.
-  double normal_stiffness(double x, double tl) const noexcept {
-    const double b = p.stiffness_decay_base;
-    return (b * p.N_u0 - p.N_uf) / (b - 1.0) -
-           (p.N_u0 - p.N_uf) / (b - 1.0) * std::exp(log_base * x / tl);
+  template <class T>
+  T normal_stiffness(const T &x, const T &tl) const noexcept {
+    using std::exp;
+    return eq24.N_a - eq24.N_b * exp(log_base * x / tl);
   }
   double normal_stiffness(double x) const noexcept { return normal_stiffness(x, t); }
   // (sigma/sigma_ref)^n, the factor that makes N_u vanish at sigma = 0.
-  double normal_factor(double sigma) const noexcept {
-    return sigma > 0.0 ? std::pow(sigma, p.normal_exponent) * inv_sigma_ref_n : 0.0;
+  template <class T>
+  T normal_factor(const T &sigma) const noexcept {
+    using std::pow;
+    return primal(sigma) > 0.0 ? pow(sigma, p.normal_exponent) * inv_sigma_ref_n : T(0.0);
   }
   Zone zone_of(double x, double tl) const noexcept {
     if (x >= tl) return Zone::line;
@@ -164,6 +205,11 @@ struct Model {
 struct ModuliPair {
   Matrix2 plus, minus;
 };
+// The same in scalar T, entry by entry (Eigen's matrices are for double).
+template <class T>
+struct ModuliOf {
+  T plus[2][2], minus[2][2];
+};
 
 // Oriented moduli of zone z at ratio x. The N_u entries are *reduced*: the
 // factor (sigma/sigma_ref)^n is left out, so that they stay finite and nonzero
@@ -172,30 +218,39 @@ struct ModuliPair {
 // With the extensions, law L carries the point's line, shear stiffnesses and
 // line dilatancy; on the line forward shear then follows the moving line
 // (G_gamma^+ = t_sigma N_line + t_slide, so that the flow is tangent to it).
-inline ModuliPair oriented_moduli(const Model &m, Zone z, double x, const Law &L) noexcept {
+template <class T>
+inline ModuliOf<T> oriented_moduli_of(const Model &m, Zone z, const T &x, const LawOf<T> &L) noexcept {
   const Parameters &p = m.p;
-  const double f = m.hardening(x, L.t);
-  const double Nu = m.normal_stiffness(x, L.t);
-  ModuliPair P;
-  double G_gamma_plus, N_gamma_plus, N_gamma_minus;
+  const T f = m.hardening(x, L.t);
+  const T Nu = m.normal_stiffness(x, L.t);
+  T G_gamma_plus, N_gamma_plus, N_gamma_minus;
   switch (z) {
     case Zone::contractant:
       G_gamma_plus = L.G0 - (L.G0 - L.Gf) * f;
-      N_gamma_plus = N_gamma_minus = -p.N_gamma0;
+      N_gamma_plus = N_gamma_minus = T(-p.N_gamma0);
       break;
     case Zone::dilatant:
       G_gamma_plus = L.G0 - (L.G0 - L.Gf) * f;
-      N_gamma_plus = p.N_gamma_dil;
-      N_gamma_minus = p.dilatancy_unload_ratio * p.N_gamma_dil;
+      N_gamma_plus = T(p.N_gamma_dil);
+      N_gamma_minus = T(p.dilatancy_unload_ratio * p.N_gamma_dil);
       break;
     default:  // line: perfectly plastic in forward shear (paper: N_line = t_slide = 0)
-      G_gamma_plus = m.extended ? L.t_sigma * L.N_line + L.t_slide : 0.0;
+      G_gamma_plus = m.extended ? L.t_sigma * L.N_line + L.t_slide : T(0.0);
       N_gamma_plus = L.N_line;
-      N_gamma_minus = p.dilatancy_unload_ratio * p.N_gamma_dil;
+      N_gamma_minus = T(p.dilatancy_unload_ratio * p.N_gamma_dil);
       break;
   }
-  P.plus << G_gamma_plus, p.G_u_max_plus * f, N_gamma_plus, Nu;
-  P.minus << L.G0, p.G_u_max_minus * f, N_gamma_minus, p.normal_unload_ratio * Nu;
+  ModuliOf<T> P;
+  P.plus[0][0] = G_gamma_plus; P.plus[0][1] = p.G_u_max_plus * f; P.plus[1][0] = N_gamma_plus; P.plus[1][1] = Nu;
+  P.minus[0][0] = L.G0; P.minus[0][1] = p.G_u_max_minus * f; P.minus[1][0] = N_gamma_minus;
+  P.minus[1][1] = p.normal_unload_ratio * Nu;
+  return P;
+}
+inline ModuliPair oriented_moduli(const Model &m, Zone z, double x, const Law &L) noexcept {
+  const ModuliOf<double> e = oriented_moduli_of(m, z, x, L);
+  ModuliPair P;
+  P.plus << e.plus[0][0], e.plus[0][1], e.plus[1][0], e.plus[1][1];
+  P.minus << e.minus[0][0], e.minus[0][1], e.minus[1][0], e.minus[1][1];
   return P;
 }
 inline ModuliPair oriented_moduli(const Model &m, Zone z, double x) noexcept {

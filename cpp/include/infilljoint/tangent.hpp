@@ -29,8 +29,7 @@ namespace infilljoint {
 inline ModuliPair oriented_moduli_dx(const Model &m, Zone z, double x) noexcept {
   const Parameters &p = m.p;
   const double df = std::exp(-x / m.t) / m.t * m.inv_f_norm;
-  const double dN = -(p.N_u0 - p.N_uf) / (p.stiffness_decay_base - 1.0) * (m.log_base / m.t) *
-                    std::exp(m.log_base * x / m.t);
+  const double dN = -m.eq24.N_b * (m.log_base / m.t) * std::exp(m.log_base * x / m.t);
   const double dG_plus = z == Zone::line ? 0.0 : -(p.G_gamma0 - p.G_gammaf) * df;
   ModuliPair D;
   D.plus << dG_plus, p.G_u_max_plus * df, 0.0, dN;
