@@ -31,6 +31,11 @@ namespace detail {
 // The end-point series below are short: their relative error (< 3e-14)
 // multiplies only the change of the moduli along an explicit-size increment,
 // so it enters the result as ~1e-14 |dsigma|, far below any tolerance.
+// The ranges of the series: |z| <= series_z_max for exp_small (|dx/t| and
+// |dx/t| ln(base) of an explicit step), |y| <= series_y_max for pow1p_small
+// and inv1p_small (the relative change of sigma); a step beyond them is split.
+constexpr double series_z_max = 0.125;    // 1/8
+constexpr double series_y_max = 0.03125;  // 1/32
 // exp(z) for |z| <= 1/8 by its Taylor polynomial of degree 8 (error < 2.1e-14).
 // (Estrin's scheme, as vmath::exp: the single-contact calls are bound by
 // the latency of these chains.)
@@ -118,6 +123,9 @@ enum : ContactCode {
   contact_split2 = 4, contact_split4 = 5, contact_split8 = 6, contact_split16 = 7, contact_split64 = 8,
 };
 constexpr int rescue_substeps = 64;  // of contact_split64
+// The Euler estimate of M equal substeps is 1/M^2 of the one-step estimate:
+// M substeps are predicted to meet tol when the one-step ratio is <= M^2.
+constexpr double substep_error_ratio(int M) noexcept { return static_cast<double>(M) * M; }
 
 // One explicit step of one contact; the state (tau1, tau2, sigma, u,
 // gamma1, gamma2) changes only when it is taken (contact_done). 2D (D3
@@ -251,13 +259,13 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
   };
   if constexpr (Opts::error_estimate) {
     const double y = ev0.dsigma * inv_s;  // sigma1 = sigma0 (1 + y)
-    const bool y_ok = std::fabs(y) <= 0.03125;
+    const bool y_ok = std::fabs(y) <= series_y_max;
     const double yc = y_ok ? y : 0.0;
     // x1 - x0 = (T1 - x0 sigma1) / sigma1, without a division
     const double dx = (T1 - x0 * s1) * inv_s * inv1p_small(yc);
     const double z = dx * c.inv_t, zl = c.lb_over_t * dx;
-    fit = fit & y_ok & (std::fabs(z) <= 0.125) & (std::fabs(zl) <= 0.125);
-    const double zc = std::fabs(z) <= 0.125 ? z : 0.0, zlc = std::fabs(zl) <= 0.125 ? zl : 0.0;
+    fit = fit & y_ok & (std::fabs(z) <= series_z_max) & (std::fabs(zl) <= series_z_max);
+    const double zc = std::fabs(z) <= series_z_max ? z : 0.0, zlc = std::fabs(zl) <= series_z_max ? zl : 0.0;
     const double E1 = E0 * exp_small(-zc), L1 = L0 * exp_small(zlc), K1 = K0 * pow1p_small(c, yc);
     Weights w1 = w0;
     double f1 = e1, f2 = e2, g1 = g;  // the frame at the end point
@@ -304,10 +312,10 @@ INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, doub
     // the larger of the two ratios, without a division: w / (sc_t sc_s)
     const double wt = err_t * sc_s, ws = err_s * sc_t, w = wt > ws ? wt : ws, P = sc_t * sc_s;
     split = !fit ? contact_split16
-                 : (w <= 4.0 * P ? contact_split2
-                                 : (w <= 16.0 * P ? contact_split4
-                                                 : (w <= 64.0 * P ? contact_split8
-                                                                  : (w <= 256.0 * P ? contact_split16 : contact_split64))));
+                 : (w <= substep_error_ratio(2) * P ? contact_split2
+                    : (w <= substep_error_ratio(4) * P ? contact_split4
+                       : (w <= substep_error_ratio(8) * P ? contact_split8
+                          : (w <= substep_error_ratio(16) * P ? contact_split16 : contact_split64))));
     fit = fit & e1_ok;
     if constexpr (Opts::tangent) { jac(ev0, 0.5); jac(ev1, 0.5); }
   } else {
