@@ -120,7 +120,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/infilljointConfig.cmake
 if(INFILLJOINT_BUILD_PYTHON)
   find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
-  pybind11_add_module(_core python/src/bindings.cpp)
+  pybind11_add_module(_core python/src/bindings.cpp python/src/parameter_table.cpp)
   target_link_libraries(_core PRIVATE infilljoint)
   infilljoint_link_batch_kernels(_core)
   infilljoint_optimize(_core)

@@ -1,7 +1,7 @@
 # Type stub of the compiled module infilljoint._core (python/src/bindings.cpp).
 # Stresses in the parameters' stress unit (MPa by default), lengths in their
 # length unit (mm); tests/python/test_package.py checks the stub against the module.
-from typing import ClassVar, Optional, Tuple
+from typing import Any, ClassVar, Optional, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -148,4 +148,7 @@ def step3d_batch(p: Parameters, tau1: npt.NDArray[np.float64], tau2: npt.NDArray
                  dgamma2: npt.NDArray[np.float64], du: npt.NDArray[np.float64], tol: float = 1e-8,
                  opening: Optional[npt.NDArray[np.float64]] = None) -> npt.NDArray[np.int32]: ...
 def batch_isa() -> str: ...
+def parameter_table() -> list[dict[str, Any]]: ...  # one row per field: name, unit, default, range, si_factor, ...
+phi_sigma_cap: float  # phi's log law holds up to phi_sigma_cap sigma_ref
+phi_cap_decades: float  # log10(1 + phi_sigma_cap)
 def status_message(code: int, /) -> str: ...  # positional (the binding names no argument)

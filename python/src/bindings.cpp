@@ -83,6 +83,8 @@ Array checked_array(py::handle h, const char *name, py::ssize_t n, bool writeabl
 
 }  // namespace
 
+void declare_parameter_table(py::module_ &m);  // parameter_table.cpp
+
 PYBIND11_MODULE(_core, m) {
   m.doc() = "Compiled core of infilljoint (C++17, Eigen). Use the infilljoint package.";
   m.attr("version") = INFILLJOINT_VERSION;
@@ -105,7 +107,7 @@ the field. Use scaled(stress_factor, length_factor) or si() for other units.)doc
         }));
   for (const auto &f : ij::parameter_fields) {
     const auto member = f.member;
-    const std::string doc = std::string(f.meaning) + " [" + f.unit + "]";
+    const std::string doc = std::string(f.meaning) + " [" + f.unit() + "]";
     P.def_property(
         f.name, [member](const ij::Parameters &p) { return p.*member; },
         [member, name = std::string(f.name)](ij::Parameters &p, py::handle v) {
@@ -128,7 +130,7 @@ the field. Use scaled(stress_factor, length_factor) or si() for other units.)doc
       },
       py::arg("stress_factor"), py::arg("length_factor"),
         "The same relation with stresses x stress_factor and lengths x length_factor.");
-  P.def("si", [](const ij::Parameters &p) { return p.scaled(1e6, 1e-3); },
+  P.def("si", [](const ij::Parameters &p) { return p.scaled(ij::si_stress_factor, ij::si_length_factor); },
         "The same relation in Pa and m (from the default MPa and mm).");
   P.def_property_readonly("tan_phi", &ij::Parameters::tan_phi);
   P.def_property_readonly("tan_phi_c", &ij::Parameters::tan_phi_c);
@@ -543,4 +545,5 @@ sigma = sigma_start - K (u - u_start) (K = 0: constant normal load).)doc")
 array d(tau, sigma)/d(dgamma, du) (rows tau, sigma), the exact derivative of the
 integrated increment (with the extensions on too); zero if the joint ends open;
 (P+ + P-)/2 for a zero increment.)doc");
+  declare_parameter_table(m);
 }

@@ -48,6 +48,60 @@ void test_parameters() {
   CHECK(s.sigma_ref == 1e6 && s.phi_deg == 29.0 && s.normal_exponent == p.normal_exponent);
 }
 
+// The parameter table drives validate(): each finite end of a row's valid
+// range is refused just outside (naming the row, with the range's rule) and
+// accepted at a closed end; the defaults and the calibration boxes lie
+// inside the valid ranges; scaled() scales by each row's unit.
+void test_parameter_table() {
+  const Parameters p;
+  CHECK(phi_cap_decades == std::log10(1.0 + phi_sigma_cap));
+  for (std::size_t i = 0; i < parameter_count; ++i) {
+    const ParameterField &f = parameter_fields[i];
+    CHECK(f.valid.contains(f.default_value()));
+    if (f.fit_span > 0.0) {
+      CHECK(f.fit_span > 1.0);
+    } else {
+      CHECK(f.fit.lower < f.fit.upper && f.fit.lower >= f.valid.lower && f.fit.upper <= f.valid.upper);
+      CHECK(f.valid.contains(0.5 * (f.fit.lower + f.fit.upper)));
+    }
+    for (int end = 0; end < 2; ++end) {
+      const double b = end == 0 ? f.valid.lower : f.valid.upper;
+      if (!std::isfinite(b)) continue;
+      const bool open_end = end == 0 ? f.valid.lower_open : f.valid.upper_open;
+      Parameters q = p;
+      q.*(f.member) = open_end ? b : std::nextafter(b, end == 0 ? -1e300 : 1e300);
+      const char *field = nullptr, *rule = nullptr;
+      CHECK(validate(q, &field, &rule) == Status::invalid_parameter);
+      CHECK(field && std::strcmp(field, f.name) == 0);
+      CHECK(rule && std::strcmp(rule, detail::range_rule(i)) == 0);
+    }
+  }
+  {
+    const char *field = nullptr, *rule = nullptr;
+    Parameters q = p;
+    q.phi_deg = 90.0;
+    CHECK(validate(q, &field, &rule) == Status::invalid_parameter && std::strcmp(rule, "must lie in (0, 90) deg") == 0);
+    q = p;
+    q.line_dilatancy = 2.0;  // a closed end is accepted
+    CHECK(validate(q) == Status::ok);
+    q.line_dilatancy = 2.5;
+    CHECK(validate(q, &field, &rule) == Status::invalid_parameter && std::strcmp(rule, "must lie in [0, 2]") == 0);
+    q = p;
+    q.N_gamma0 = 0.0;
+    CHECK(validate(q, &field, &rule) == Status::invalid_parameter && std::strcmp(rule, "must be > 0") == 0);
+  }
+  const Parameters s = p.scaled(3.0, 0.5);
+  for (const auto &f : parameter_fields) {
+    const double k = f.dim == Dimension::stiffness ? 6.0 : f.dim == Dimension::stress ? 3.0
+                   : f.dim == Dimension::length ? 0.5 : 1.0;
+    CHECK(s.*(f.member) == p.*(f.member) * k);
+  }
+  CHECK(find_parameter("N_u0")->si_factor() == 1e9 && find_parameter("sigma_ref")->si_factor() == 1e6 &&
+        find_parameter("dilatancy_slide")->si_factor() == 1e-3 && find_parameter("phi_deg")->si_factor() == 1.0);
+  CHECK(std::strcmp(find_parameter("N_u0")->si_unit(), "Pa/m") == 0 &&
+        std::strcmp(find_parameter("dilatancy_slide")->unit(), "length") == 0);
+}
+
 void test_moduli() {
   Model m;
   const double t = m.t, tc = m.tc;
@@ -277,6 +331,7 @@ void test_opening() {
 
 int main() {
   test_parameters();
+  test_parameter_table();
   test_moduli();
   test_ctd_closed_form<DormandPrince54>("DormandPrince54");
   test_ctd_closed_form<BogackiShampine32>("BogackiShampine32");

@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
 #include <cstring>
+#include <limits>
 #include <string_view>
 
 #include "status.hpp"
@@ -13,7 +15,9 @@ namespace infilljoint {
 
 constexpr double pi = 3.14159265358979323846;
 // The log law of phi(sigma) holds up to sigma = phi_sigma_cap sigma_ref
-// (phi constant above; 100 MPa for sigma_ref = 1 MPa): log10(1 + 100) decades.
+// (phi constant above; 100 MPa for sigma_ref = 1 MPa): phi_cap_decades =
+// log10(1 + phi_sigma_cap) decades (std::log10 is not constexpr; test_core
+// checks the digits).
 constexpr double phi_sigma_cap = 100.0;
 constexpr double phi_cap_decades = 2.0043213737826426;
 
@@ -56,51 +60,156 @@ struct Parameters {
   double tan_phi_c() const noexcept { return std::tan(phi_c_deg * pi / 180.0); }
 
   // Same relation in another unit system: stresses x stress_factor, lengths x
-  // length_factor (e.g. scaled(1e6, 1e-3) turns MPa, mm into Pa, m).
-  Parameters scaled(double stress_factor, double length_factor) const noexcept {
-    Parameters q = *this;
-    const double k = stress_factor / length_factor;
-    q.N_gamma0 *= k; q.N_gamma_dil *= k; q.G_gamma0 *= k; q.G_gammaf *= k;
-    q.N_u0 *= k; q.N_uf *= k; q.G_u_max_plus *= k; q.G_u_max_minus *= k;
-    q.sigma_ref *= stress_factor;
-    q.dilatancy_slide *= length_factor;
-    return q;
-  }
+  // length_factor (e.g. scaled(si_stress_factor, si_length_factor) turns MPa,
+  // mm into Pa, m). Each field scales by its unit (parameter_fields).
+  Parameters scaled(double stress_factor, double length_factor) const noexcept;
 };
 
-// Table of the parameters by name: the names of the C ABI and of Python.
+// The unit of a parameter as a power of the stress and length units: what
+// scaled() multiplies it by, its SI factor and the names of its unit.
+enum class Dimension : unsigned char { none, angle, stress, length, stiffness };
+
+// The defaults (Table 2) are in MPa and mm: these factors take them to Pa and m.
+constexpr double si_stress_factor = 1e6;
+constexpr double si_length_factor = 1e-3;
+
+// The factor of a quantity of dimension d when stresses scale by
+// stress_factor and lengths by length_factor.
+constexpr double unit_factor(Dimension d, double stress_factor, double length_factor) noexcept {
+  switch (d) {
+    case Dimension::stress: return stress_factor;
+    case Dimension::length: return length_factor;
+    case Dimension::stiffness: return stress_factor / length_factor;
+    default: return 1.0;
+  }
+}
+// The unit in any consistent system ("stress/length"), and in SI ("Pa/m").
+constexpr const char *unit_name(Dimension d) noexcept {
+  switch (d) {
+    case Dimension::angle: return "deg";
+    case Dimension::stress: return "stress";
+    case Dimension::length: return "length";
+    case Dimension::stiffness: return "stress/length";
+    default: return "-";
+  }
+}
+constexpr const char *si_unit_name(Dimension d) noexcept {
+  switch (d) {
+    case Dimension::angle: return "degrees";
+    case Dimension::stress: return "Pa";
+    case Dimension::length: return "m";
+    case Dimension::stiffness: return "Pa/m";
+    default: return "-";
+  }
+}
+
+// An interval of values, each end open or closed (an infinite end is open).
+struct Range {
+  double lower, upper;
+  bool lower_open, upper_open;
+  constexpr bool contains(double v) const noexcept {
+    return (lower_open ? v > lower : v >= lower) && (upper_open ? v < upper : v <= upper);
+  }
+};
+constexpr double unbounded = std::numeric_limits<double>::infinity();
+constexpr Range above(double a) noexcept { return {a, unbounded, true, true}; }      // (a, inf)
+constexpr Range at_least(double a) noexcept { return {a, unbounded, false, true}; }  // [a, inf)
+constexpr Range closed(double a, double b) noexcept { return {a, b, false, false}; } // [a, b]
+constexpr Range open(double a, double b) noexcept { return {a, b, true, true}; }     // (a, b)
+constexpr Range closed_open(double a, double b) noexcept { return {a, b, false, true}; }  // [a, b)
+constexpr Range open_closed(double a, double b) noexcept { return {a, b, true, false}; }  // (a, b]
+
+// The table of the parameters, one row each, in the order of the C ABI's
+// indices (ij_parameter_name) and of the 3DEC plugin's properties (row i is
+// property i + 1): the names of the C ABI and of Python, the unit, the
+// range validate() accepts (the coupled rules are in validate()), and the
+// default search box of a calibration (python/infilljoint/calibration.py).
+// The defaults are Parameters{}'s (Table 2, MPa and mm).
 struct ParameterField {
   const char *name;
   double Parameters::*member;
-  const char *unit;
+  Dimension dim;
   const char *meaning;
+  Range valid;      // the values validate() accepts for this field alone
+  Range fit;        // calibration: the search box (used when fit_span == 0)
+  double fit_span;  // calibration: > 0 for a scale: the box is start / span .. start x span
+
+  constexpr const char *unit() const noexcept { return unit_name(dim); }
+  constexpr const char *si_unit() const noexcept { return si_unit_name(dim); }
+  // The factor from the default units (MPa, mm) to SI (Pa, m).
+  constexpr double si_factor() const noexcept { return unit_factor(dim, si_stress_factor, si_length_factor); }
+  double default_value() const noexcept { return Parameters{}.*member; }
 };
 
+// The calibration's boxes: moduli within a factor 30 of their start (they
+// span decades between materials), sigma_ref within a factor 100 (it only
+// scales the other moduli); the angles and ratios within a physical box
+// inside the valid range, away from the ends where the relation degenerates.
+constexpr double fit_span_modulus = 30.0;
+constexpr double fit_span_stress = 100.0;
+constexpr Range no_box{0.0, 0.0, false, false};  // the row has a fit_span instead
+
 inline constexpr ParameterField parameter_fields[] = {
-    {"N_gamma0", &Parameters::N_gamma0, "stress/length", "contractant slope of sigma(gamma) on CND"},
-    {"N_gamma_dil", &Parameters::N_gamma_dil, "stress/length", "dilatant slope of sigma(gamma) on CND"},
-    {"G_gamma0", &Parameters::G_gamma0, "stress/length", "initial shear stiffness"},
-    {"G_gammaf", &Parameters::G_gammaf, "stress/length", "shear stiffness near the friction line"},
-    {"N_u0", &Parameters::N_u0, "stress/length", "normal stiffness at sigma_ref, tau = 0"},
-    {"N_uf", &Parameters::N_uf, "stress/length", "normal stiffness at sigma_ref on the friction line"},
-    {"sigma_ref", &Parameters::sigma_ref, "stress", "reference stress of the normal stiffness"},
-    {"G_u_max_plus", &Parameters::G_u_max_plus, "stress/length", "dtau/du, loading CTD, on the line"},
-    {"G_u_max_minus", &Parameters::G_u_max_minus, "stress/length", "dtau/du, unloading CTD, on the line"},
-    {"phi_deg", &Parameters::phi_deg, "deg", "macroscopic friction angle"},
-    {"phi_c_deg", &Parameters::phi_c_deg, "deg", "contractant-dilatant transition angle"},
-    {"dilatancy_unload_ratio", &Parameters::dilatancy_unload_ratio, "-", "N_gamma^- / N_gamma_dil (3.5)"},
-    {"normal_unload_ratio", &Parameters::normal_unload_ratio, "-", "N_u^- / N_u^+ (2.7)"},
-    {"stiffness_decay_base", &Parameters::stiffness_decay_base, "-", "base of the power in eq. 24 (20)"},
-    {"normal_exponent", &Parameters::normal_exponent, "-", "exponent of sigma/sigma_ref in N_u (1/3)"},
-    {"dphi_deg", &Parameters::dphi_deg, "deg", "extension: fall of phi per decade of 1 + sigma/sigma_ref (0: off)"},
-    {"G_gamma0_exponent", &Parameters::G_gamma0_exponent, "-", "extension: G_gamma0 ~ (sigma/sigma_ref)^exponent (0: off)"},
-    {"G_gammaf_exponent", &Parameters::G_gammaf_exponent, "-", "extension: G_gammaf ~ (sigma/sigma_ref)^exponent (0: off)"},
-    {"line_dilatancy", &Parameters::line_dilatancy, "-", "extension: dilatancy rate -du/dgamma on the line at zero sliding (0: off)"},
-    {"dilatancy_slide", &Parameters::dilatancy_slide, "length", "extension: sliding on the line over which the dilatancy decays by e"},
-    {"stress_dilatancy", &Parameters::stress_dilatancy, "-", "extension: beta of tan(phi_mob) = tan(phi(sigma)) + beta d"},
-    {"dilatancy_below_line", &Parameters::dilatancy_below_line, "-", "extension: plastic dilatancy b (x - tan(phi(sigma)))/beta in forward shear below the line (0: off)"},
+    {"N_gamma0", &Parameters::N_gamma0, Dimension::stiffness, "contractant slope of sigma(gamma) on CND",
+     above(0.0), no_box, fit_span_modulus},
+    {"N_gamma_dil", &Parameters::N_gamma_dil, Dimension::stiffness, "dilatant slope of sigma(gamma) on CND",
+     above(0.0), no_box, fit_span_modulus},
+    {"G_gamma0", &Parameters::G_gamma0, Dimension::stiffness, "initial shear stiffness",
+     above(0.0), no_box, fit_span_modulus},
+    {"G_gammaf", &Parameters::G_gammaf, Dimension::stiffness, "shear stiffness near the friction line",
+     above(0.0), no_box, fit_span_modulus},
+    // the scale of every stiffness: within 1e+-100 of the units in use
+    {"N_u0", &Parameters::N_u0, Dimension::stiffness, "normal stiffness at sigma_ref, tau = 0",
+     closed(1e-100, 1e100), no_box, fit_span_modulus},
+    {"N_uf", &Parameters::N_uf, Dimension::stiffness, "normal stiffness at sigma_ref on the friction line",
+     above(0.0), no_box, fit_span_modulus},
+    // the scale of every stress: within 1e+-100 of the units in use
+    {"sigma_ref", &Parameters::sigma_ref, Dimension::stress, "reference stress of the normal stiffness",
+     closed(1e-100, 1e100), no_box, fit_span_stress},
+    {"G_u_max_plus", &Parameters::G_u_max_plus, Dimension::stiffness, "dtau/du, loading CTD, on the line",
+     above(0.0), no_box, fit_span_modulus},
+    {"G_u_max_minus", &Parameters::G_u_max_minus, Dimension::stiffness, "dtau/du, unloading CTD, on the line",
+     above(0.0), no_box, fit_span_modulus},
+    {"phi_deg", &Parameters::phi_deg, Dimension::angle, "macroscopic friction angle",
+     open(0.0, 90.0), closed(5.0, 60.0), 0.0},
+    {"phi_c_deg", &Parameters::phi_c_deg, Dimension::angle, "contractant-dilatant transition angle",
+     at_least(0.0), closed(0.0, 45.0), 0.0},
+    {"dilatancy_unload_ratio", &Parameters::dilatancy_unload_ratio, Dimension::none, "N_gamma^- / N_gamma_dil (3.5)",
+     open_closed(0.0, 1e3), closed(1.0, 30.0), 0.0},
+    {"normal_unload_ratio", &Parameters::normal_unload_ratio, Dimension::none, "N_u^- / N_u^+ (2.7)",
+     open_closed(0.0, 1e3), closed(1.0, 30.0), 0.0},
+    {"stiffness_decay_base", &Parameters::stiffness_decay_base, Dimension::none, "base of the power in eq. 24 (20)",
+     open_closed(1.0, 1e6), closed(1.05, 1e4), 0.0},
+    {"normal_exponent", &Parameters::normal_exponent, Dimension::none, "exponent of sigma/sigma_ref in N_u (1/3)",
+     open(0.0, 1.0), closed(0.01, 0.95), 0.0},
+    {"dphi_deg", &Parameters::dphi_deg, Dimension::angle,
+     "extension: fall of phi per decade of 1 + sigma/sigma_ref (0: off)", at_least(0.0), closed(0.0, 10.0), 0.0},
+    {"G_gamma0_exponent", &Parameters::G_gamma0_exponent, Dimension::none,
+     "extension: G_gamma0 ~ (sigma/sigma_ref)^exponent (0: off)", closed_open(0.0, 1.0), closed(0.0, 0.95), 0.0},
+    {"G_gammaf_exponent", &Parameters::G_gammaf_exponent, Dimension::none,
+     "extension: G_gammaf ~ (sigma/sigma_ref)^exponent (0: off)", closed_open(0.0, 1.0), closed(0.0, 0.95), 0.0},
+    {"line_dilatancy", &Parameters::line_dilatancy, Dimension::none,
+     "extension: dilatancy rate -du/dgamma on the line at zero sliding (0: off)", closed(0.0, 2.0), closed(0.0, 1.5),
+     0.0},
+    {"dilatancy_slide", &Parameters::dilatancy_slide, Dimension::length,
+     "extension: sliding on the line over which the dilatancy decays by e", above(0.0), no_box, fit_span_modulus},
+    // fitted > 0: the dilatancy below the line divides by it
+    {"stress_dilatancy", &Parameters::stress_dilatancy, Dimension::none,
+     "extension: beta of tan(phi_mob) = tan(phi(sigma)) + beta d", closed(0.0, 10.0), closed(0.05, 3.0), 0.0},
+    {"dilatancy_below_line", &Parameters::dilatancy_below_line, Dimension::none,
+     "extension: plastic dilatancy b (x - tan(phi(sigma)))/beta in forward shear below the line (0: off)",
+     closed(0.0, 1.0), closed(0.0, 1.0), 0.0},
 };
 inline constexpr std::size_t parameter_count = sizeof(parameter_fields) / sizeof(parameter_fields[0]);
+
+inline Parameters Parameters::scaled(double stress_factor, double length_factor) const noexcept {
+  Parameters q = *this;
+  for (const auto &f : parameter_fields) {
+    if (f.dim == Dimension::none || f.dim == Dimension::angle) continue;
+    q.*(f.member) *= unit_factor(f.dim, stress_factor, length_factor);
+  }
+  return q;
+}
 
 inline const ParameterField *find_parameter(const char *name) noexcept {
   if (name == nullptr) return nullptr;
@@ -108,6 +217,29 @@ inline const ParameterField *find_parameter(const char *name) noexcept {
     if (std::strcmp(f.name, name) == 0) return &f;
   return nullptr;
 }
+
+// "must lie in (0, 90) deg", "must be > 0": the rule of a row's valid range.
+namespace detail {
+struct RangeRules {
+  char text[parameter_count][64];
+  RangeRules() noexcept {
+    for (std::size_t i = 0; i < parameter_count; ++i) {
+      const ParameterField &f = parameter_fields[i];
+      const Range &r = f.valid;
+      const char *unit = f.dim == Dimension::angle ? " deg" : "";
+      if (r.upper == unbounded)
+        std::snprintf(text[i], sizeof text[i], "must be %s %g%s", r.lower_open ? ">" : ">=", r.lower, unit);
+      else
+        std::snprintf(text[i], sizeof text[i], "must lie in %c%g, %g%c%s", r.lower_open ? '(' : '[', r.lower,
+                      r.upper, r.upper_open ? ')' : ']', unit);
+    }
+  }
+};
+inline const char *range_rule(std::size_t i) noexcept {
+  static const RangeRules rules;  // once, thread-safe
+  return rules.text[i];
+}
+}  // namespace detail
 
 // Checks every field; on failure returns invalid_parameter and names the
 // first offending field and the rule it breaks.
@@ -120,55 +252,28 @@ inline Status validate(const Parameters &p, const char **bad_field = nullptr,
   };
   for (const auto &f : parameter_fields)
     if (!std::isfinite(p.*(f.member))) return fail(f.name, "must be finite");
-  const struct { const char *name; double v; } positive[] = {
-      {"N_gamma0", p.N_gamma0}, {"N_gamma_dil", p.N_gamma_dil}, {"G_gamma0", p.G_gamma0},
-      {"G_gammaf", p.G_gammaf}, {"N_u0", p.N_u0}, {"N_uf", p.N_uf}, {"sigma_ref", p.sigma_ref},
-      {"G_u_max_plus", p.G_u_max_plus}, {"G_u_max_minus", p.G_u_max_minus},
-      {"dilatancy_unload_ratio", p.dilatancy_unload_ratio},
-      {"normal_unload_ratio", p.normal_unload_ratio}, {"normal_exponent", p.normal_exponent}};
-  for (const auto &f : positive)
-    if (!(f.v > 0.0)) return fail(f.name, "must be > 0");
-  // Upper and lower bounds that keep every derived quantity finite (the
-  // moduli times the ratios, sigma_ref^-n, the error scales, the stiffness
-  // bounds a host asks for), in units-free form where the relation is:
-  //   - the stress and stiffness scales sigma_ref and N_u0 within 1e+-100 of
-  //     the units in use (any consistent system: Pa, MPa, GPa with m or mm);
+  for (std::size_t i = 0; i < parameter_count; ++i)
+    if (!parameter_fields[i].valid.contains(p.*(parameter_fields[i].member)))
+      return fail(parameter_fields[i].name, detail::range_rule(i));
+  // The coupled rules, which keep every derived quantity finite (the moduli
+  // times the ratios, sigma_ref^-n, the error scales, the stiffness bounds a
+  // host asks for), in units-free form where the relation is:
   //   - every other modulus within 1e+-9 of N_u0 (a ratio, unit-free);
-  //   - the dimensionless ratios below 1e3, the base of eq. 24 below 1e6;
-  //   - dilatancy_slide within 1e+-12 of the length scale sigma_ref / N_u0.
-  if (!(p.sigma_ref >= 1e-100 && p.sigma_ref <= 1e100)) return fail("sigma_ref", "must lie in [1e-100, 1e100]");
-  if (!(p.N_u0 >= 1e-100 && p.N_u0 <= 1e100)) return fail("N_u0", "must lie in [1e-100, 1e100]");
-  for (const auto &f : positive) {
-    if (f.name == std::string_view("sigma_ref") || f.name == std::string_view("N_u0") ||
-        f.name == std::string_view("dilatancy_unload_ratio") || f.name == std::string_view("normal_unload_ratio") ||
-        f.name == std::string_view("normal_exponent"))
-      continue;
-    const double r = f.v / p.N_u0;
+  //   - dilatancy_slide within 1e+-12 of the length scale sigma_ref / N_u0;
+  //   - phi_c < phi(sigma) up to the cap of phi's log law.
+  for (const auto &f : parameter_fields) {
+    if (f.dim != Dimension::stiffness || f.member == &Parameters::N_u0) continue;
+    const double r = p.*(f.member) / p.N_u0;
     if (!(r >= 1e-9 && r <= 1e9)) return fail(f.name, "must lie within 1e-9 to 1e9 times N_u0");
   }
-  if (!(p.dilatancy_unload_ratio <= 1e3)) return fail("dilatancy_unload_ratio", "must be <= 1e3");
-  if (!(p.normal_unload_ratio <= 1e3)) return fail("normal_unload_ratio", "must be <= 1e3");
-  if (!(p.stiffness_decay_base <= 1e6)) return fail("stiffness_decay_base", "must be <= 1e6");
-  if (!(p.phi_deg > 0.0 && p.phi_deg < 90.0)) return fail("phi_deg", "must lie in (0, 90) deg");
-  if (!(p.phi_c_deg >= 0.0)) return fail("phi_c_deg", "must be >= 0 deg");
   if (!(p.phi_c_deg < p.phi_deg)) return fail("phi_c_deg", "must be < phi_deg");
-  if (!(p.stiffness_decay_base > 1.0)) return fail("stiffness_decay_base", "must be > 1");
-  if (!(p.normal_exponent < 1.0)) return fail("normal_exponent", "must be < 1");
-  if (!(p.dphi_deg >= 0.0)) return fail("dphi_deg", "must be >= 0 deg");
   // phi(sigma) stays above phi_c up to the cap of the log law (phi_sigma_cap).
   if (!(p.phi_deg - p.dphi_deg * phi_cap_decades > p.phi_c_deg))
     return fail("dphi_deg", "makes phi fall below phi_c before sigma = 100 sigma_ref");
-  if (!(p.G_gamma0_exponent >= 0.0 && p.G_gamma0_exponent < 1.0)) return fail("G_gamma0_exponent", "must lie in [0, 1)");
-  if (!(p.G_gammaf_exponent >= 0.0 && p.G_gammaf_exponent < 1.0)) return fail("G_gammaf_exponent", "must lie in [0, 1)");
-  if (!(p.line_dilatancy >= 0.0 && p.line_dilatancy <= 2.0)) return fail("line_dilatancy", "must lie in [0, 2]");
-  if (!(p.dilatancy_slide > 0.0)) return fail("dilatancy_slide", "must be > 0");
   {
     const double r = p.dilatancy_slide * p.N_u0 / p.sigma_ref;  // over the length scale sigma_ref / N_u0
     if (!(r >= 1e-12 && r <= 1e12)) return fail("dilatancy_slide", "must lie within 1e-12 to 1e12 times sigma_ref / N_u0");
   }
-  if (!(p.stress_dilatancy >= 0.0 && p.stress_dilatancy <= 10.0)) return fail("stress_dilatancy", "must lie in [0, 10]");
-  if (!(p.dilatancy_below_line >= 0.0 && p.dilatancy_below_line <= 1.0))
-    return fail("dilatancy_below_line", "must lie in [0, 1]");
   if (p.dilatancy_below_line > 0.0 && !(p.stress_dilatancy > 0.0))
     return fail("stress_dilatancy", "must be > 0 when dilatancy_below_line > 0 (the rate divides by it)");
   return Status::ok;

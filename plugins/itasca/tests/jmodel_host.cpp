@@ -678,13 +678,6 @@ int incline(const Plugin &plug, double turn_deg = 0.0) {
 std::vector<std::string> table_rows(const Plugin &plug) {
   JointModel *m = plug.instance();
   std::vector<std::string> rows = {"| # | property | unit | default | meaning |", "|---|---|---|---|---|"};
-  auto si = [](const std::string &kind) {
-    if (kind == "stress/length") return std::string("Pa/m");
-    if (kind == "stress") return std::string("Pa");
-    if (kind == "length") return std::string("m");
-    if (kind == "deg") return std::string("degrees");
-    return kind == "-" ? std::string("-") : "?" + kind;
-  };
   const Index n = property_count(*m);
   for (Index i = 1; i <= n; ++i) {
     const std::string name = i <= ij_parameter_count() ? ij_parameter_name(i - 1) : "tolerance";
@@ -693,7 +686,7 @@ std::vector<std::string> table_rows(const Plugin &plug) {
     std::snprintf(v, sizeof v, "%.6g", num(m->getProperty(i)));
     std::string names = "`" + name + "`";
     if (name == "phi_deg") names += " (`friction`)";
-    rows.push_back("| " + std::to_string(i) + " | " + names + " | " + (f ? si(f->unit) : "-") + " | " + v + " | " +
+    rows.push_back("| " + std::to_string(i) + " | " + names + " | " + (f ? f->si_unit() : "-") + " | " + v + " | " +
                    (f ? f->meaning : "relative tolerance of the integrator, per call") + " |");
   }
   m->destroy();
