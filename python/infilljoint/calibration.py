@@ -51,7 +51,9 @@ from .outputs import write_text
 from .identifiability import (DETERMINED_BY, NO_FRICTION_PATH, bound_warnings, identifiability, jacobian,
                               undetermined_at_start)
 from .startvalues import PHI_CAP_DECADES, extension_guess, initial_guess
+from .paramtable import TABLE
 from .replay import replay
+from .solver import DIFF_STEP, FIT_TOL, max_nfev
 
 TABLE2 = dict(_core.Parameters().to_dict())
 #: parameters fitted by default (Table 2 without sigma_ref: sigma_ref only
@@ -185,32 +187,19 @@ class CalibrationResult:
         return "\n".join(lines)
 
 
+#: phi_c is moved to this fraction of phi (and dphi to this fraction of its
+#: cap) when a trial point breaks a coupled rule: strictly inside the rule,
+#: with a margin far above rounding
+COUPLED_MARGIN = 0.999
+
+
 def _default_bounds(name: str, v: float) -> tuple:
-    if name == "phi_deg":
-        return (5.0, 60.0)
-    if name == "phi_c_deg":
-        return (0.0, 45.0)
-    if name == "dphi_deg":
-        return (0.0, 10.0)
-    if name in ("G_gamma0_exponent", "G_gammaf_exponent"):
-        return (0.0, 0.95)
-    if name == "line_dilatancy":
-        return (0.0, 1.5)
-    if name == "stress_dilatancy":
-        return (0.05, 3.0)  # > 0: the dilatancy below the line divides by it
-    if name == "dilatancy_below_line":
-        return (0.0, 1.0)
-    if name in ("dilatancy_unload_ratio", "normal_unload_ratio"):
-        return (1.0, 30.0)
-    if name == "stiffness_decay_base":
-        return (1.05, 1e4)
-    if name == "normal_exponent":
-        return (0.01, 0.95)
-    if name == "sigma_ref":
-        return (v / 100, v * 100)
-    return (max(v / 30.0, 1e-6), max(v, 1e-6) * 30.0)
-
-
+    """The default search box of `name` started at `v`: the core's table
+    (absolute, or v / fit_span .. v x fit_span for a scale)."""
+    row = TABLE[name]
+    if row["fit_span"] is None:
+        return (row["fit_lower"], row["fit_upper"])
+    return (v / row["fit_span"], v * row["fit_span"])
 
 
 def _param(d: dict):
@@ -218,8 +207,8 @@ def _param(d: dict):
     bounds cannot express (phi_c < phi; phi(100 sigma_ref) > phi_c)."""
     d = dict(d)
     if d["phi_c_deg"] >= d["phi_deg"]:
-        d["phi_c_deg"] = 0.999 * d["phi_deg"]
-    dmax = 0.999 * (d["phi_deg"] - d["phi_c_deg"]) / PHI_CAP_DECADES
+        d["phi_c_deg"] = COUPLED_MARGIN * d["phi_deg"]
+    dmax = COUPLED_MARGIN * (d["phi_deg"] - d["phi_c_deg"]) / PHI_CAP_DECADES
     if d.get("dphi_deg", 0.0) > dmax:
         d["dphi_deg"] = dmax
     return _core.Parameters(**d)
@@ -404,9 +393,9 @@ def fit_dataset(data: Dataset, opts: FitOptions) -> CalibrationResult:
             starts.append(alt)
     sol = None
     for xa0 in starts:
-        s_ = least_squares(fun_act, xa0, bounds=(lo[act], hi[act]), x_scale=xs[act], diff_step=1e-4,
-                           method="trf", xtol=1e-8, ftol=1e-8, gtol=1e-8,
-                           max_nfev=opts.max_nfev or 30 * (len(act) + 1), verbose=opts.verbose)
+        s_ = least_squares(fun_act, xa0, bounds=(lo[act], hi[act]), x_scale=xs[act], diff_step=DIFF_STEP,
+                           method="trf", xtol=FIT_TOL, ftol=FIT_TOL, gtol=FIT_TOL,
+                           max_nfev=opts.max_nfev or max_nfev(len(act)), verbose=opts.verbose)
         if sol is None or s_.cost < sol.cost:
             nfev = s_.nfev + (sol.nfev if sol is not None else 0)
             sol = s_

@@ -24,6 +24,7 @@ import numpy as np
 
 from .data import PathData
 from .replay import TAU0_NOISE
+from .solver import DIFF_STEP, FIT_TOL, max_nfev
 
 SUBSTEPS = 20
 NAMES = ("kn0", "en", "ks", "phi_deg", "psi_deg")
@@ -145,8 +146,8 @@ def fit_coulomb(paths, *, max_points: int = 60, cnl_outputs=("tau", "u"), sigma_
         return np.concatenate([r for p in fit_paths
                                for r in residuals(p, replay_coulomb(c, p), scales[p.name], outs[p.name])])
 
-    sol = least_squares(fun, x0, bounds=(lo, hi), x_scale=np.maximum(np.abs(x0), 1e-2), diff_step=1e-4,
-                        method="trf", xtol=1e-8, ftol=1e-8, gtol=1e-8, max_nfev=30 * (len(NAMES) + 1))
+    sol = least_squares(fun, x0, bounds=(lo, hi), x_scale=np.maximum(np.abs(x0), 1e-2), diff_step=DIFF_STEP,
+                        method="trf", xtol=FIT_TOL, ftol=FIT_TOL, gtol=FIT_TOL, max_nfev=max_nfev(len(NAMES)))
     c = make(sol.x)
     return c, {p.name: _rms(p, replay_coulomb(c, p), scales[p.name]) for p in fit_paths}
 

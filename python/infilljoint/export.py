@@ -1,17 +1,18 @@
 """A calibration turned into host input: the 3DEC data-file commands of the
 joint-model plugin (`plugins/itasca`, model name `infilljoint`) and a JSON
 record for other hosts. Values are `Parameters.si()` (Pa, m, degrees);
-names and units are the core's own table (`Parameters.names` and each
-field's unit, the one table the C ABI and the plugin use), plus the
+names and units are the core's own table (`paramtable`, the one table the
+C ABI and the plugin use), plus the
 plugin's `tolerance`."""
 from __future__ import annotations
 
 import json
 
 from . import _core
+from .paramtable import TABLE
 
-#: SI unit of each unit kind of the core's table (its field docs end in "[kind]")
-SI_UNITS = {"stress/length": "Pa/m", "stress": "Pa", "length": "m", "deg": "degrees", "-": "-"}
+#: SI unit of each unit kind of the core's table (paramtable)
+SI_UNITS = {row["unit"]: row["si_unit"] for row in TABLE.values()}
 MODEL_NAME = "infilljoint"
 DEFAULT_TOLERANCE = 1e-8  # the plugin's default integration tolerance
 
@@ -24,14 +25,12 @@ def unit_of(name: str) -> str:
     >>> unit_of("N_u0")
     'stress/length'
     """
-    doc = getattr(_core.Parameters, name).__doc__ or ""
-    return doc.rsplit("[", 1)[-1].rstrip("] \n") if "[" in doc else "-"
+    return TABLE[name]["unit"]
 
 
 def meaning_of(name: str) -> str:
     """The core's one-line meaning of a parameter."""
-    doc = getattr(_core.Parameters, name).__doc__ or ""
-    return doc.rsplit("[", 1)[0].strip()
+    return TABLE[name]["meaning"]
 
 
 def si_values(parameters) -> dict:

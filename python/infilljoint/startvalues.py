@@ -9,10 +9,13 @@ from typing import Sequence
 
 import numpy as np
 
+from . import _core
 from . import features as F
 from .data import PathData
 
-PHI_CAP_DECADES = math.log10(101.0)  # the cap of the log law of phi (parameters.hpp)
+#: decades of phi's log law, log10(1 + phi_sigma_cap): the core's, so that
+#: a start value kept under it passes the core's rule on dphi_deg
+PHI_CAP_DECADES = _core.phi_cap_decades
 
 
 def initial_guess(paths: Sequence[PathData], base: dict) -> dict:
