@@ -25,6 +25,7 @@ extensions = [
     "numpydoc",
     "cabi",  # docs/_ext/cabi.py: the C ABI page from infilljoint.h
     "clihelp",  # docs/_ext/clihelp.py: the CLI page from each command's --help
+    "paramtable",  # docs/_ext/paramtable.py: the parameter page from the core's table
 ]
 source_suffix = {".md": "markdown"}
 root_doc = "index"
