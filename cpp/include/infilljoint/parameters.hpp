@@ -105,8 +105,9 @@ constexpr const char *si_unit_name(Dimension d) noexcept {
 
 // An interval of values, each end open or closed (an infinite end is open).
 struct Range {
-  double lower, upper;
-  bool lower_open, upper_open;
+  double lower, upper;          ///< the ends (upper: unbounded for none)
+  bool lower_open, upper_open;  ///< an open end is not in the range
+  /// Whether v lies in the range (NaN never does).
   constexpr bool contains(double v) const noexcept {
     return (lower_open ? v > lower : v >= lower) && (upper_open ? v < upper : v <= upper);
   }
@@ -130,14 +131,17 @@ struct ParameterField {
   double Parameters::*member;
   Dimension dim;
   const char *meaning;
-  Range valid;      // the values validate() accepts for this field alone
-  Range fit;        // calibration: the search box (used when fit_span == 0)
-  double fit_span;  // calibration: > 0 for a scale: the box is start / span .. start x span
+  Range valid;      ///< the values validate() accepts for this field alone
+  Range fit;        ///< calibration: the search box (used when fit_span == 0)
+  double fit_span;  ///< calibration: > 0 for a scale: the box is start / span .. start x span
 
+  /// The unit in any consistent system ("stress/length", "stress", "length", "deg", "-").
   constexpr const char *unit() const noexcept { return unit_name(dim); }
+  /// The unit in SI ("Pa/m", "Pa", "m", "degrees", "-").
   constexpr const char *si_unit() const noexcept { return si_unit_name(dim); }
-  // The factor from the default units (MPa, mm) to SI (Pa, m).
+  /// The factor from the default units (MPa, mm) to SI (Pa, m).
   constexpr double si_factor() const noexcept { return unit_factor(dim, si_stress_factor, si_length_factor); }
+  /// Table 2's value (MPa, mm): Parameters{}'s.
   double default_value() const noexcept { return Parameters{}.*member; }
 };
 
