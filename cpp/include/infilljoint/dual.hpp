@@ -64,6 +64,8 @@ inline Dual max0(const Dual &a) {
 
 // The value of a dual number (moduli.hpp: primal(double)).
 inline double primal(const Dual &a) { return a.v; }
+// std::max(a, lo) (moduli.hpp: max_of(double, double)): lo where a < lo.
+inline Dual max_of(const Dual &a, double lo) { return a.v < lo ? Dual(lo) : a; }
 
 }  // namespace detail
 }  // namespace infilljoint

@@ -28,6 +28,8 @@ enum class Zone : unsigned char { contractant, dilatant, line };
 // tangent, extended_rates.hpp): their branches test primal(x), so that both
 // take the same branch and the double path is the one written here.
 constexpr double primal(double x) noexcept { return x; }
+// std::max(x, lo), for x of either scalar type (dual.hpp: the Dual overload).
+inline double max_of(double x, double lo) noexcept { return std::max(x, lo); }
 
 // Floor of sigma/sigma_ref in the power laws G_gamma0(sigma), G_gammaf(sigma)
 // of the extensions: the shear stiffness must not vanish at the apex (the
@@ -144,7 +146,7 @@ struct Model {
     using std::log10;
     using std::pow;
     using std::tan;
-    const T s = primal(sigma) < 0.0 ? T(0.0) : sigma;  // std::max(sigma, 0.0)
+    const T s = max_of(sigma, 0.0);
     const T y = s / p.sigma_ref;
     const bool capped = primal(y) >= phi_sigma_cap;
     const T phi = (p.phi_deg - p.dphi_deg * log10(1.0 + (capped ? T(phi_sigma_cap) : y))) * pi / 180.0;
@@ -156,7 +158,7 @@ struct Model {
     LawOf<T> L;
     L.t = tphi + p.stress_dilatancy * d;
     // Power laws of sigma/sigma_ref, floored at law_power_floor sigma_ref.
-    const T yg = primal(y) < law_power_floor ? T(law_power_floor) : y;  // std::max(y, law_power_floor)
+    const T yg = max_of(y, law_power_floor);
     L.G0 = p.G_gamma0_exponent != 0.0 ? p.G_gamma0 * pow(yg, p.G_gamma0_exponent) : T(p.G_gamma0);
     L.Gf = p.G_gammaf_exponent != 0.0 ? p.G_gammaf * pow(yg, p.G_gammaf_exponent) : T(p.G_gammaf);
     L.N_line = d * p.normal_unload_ratio * p.N_uf * normal_factor(s);
