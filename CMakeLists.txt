@@ -122,7 +122,8 @@ if(INFILLJOINT_BUILD_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
   # one binding file per concept (python/src/bindings.hpp lists them)
   pybind11_add_module(_core python/src/bindings.cpp python/src/parameters.cpp python/src/relation.cpp
-    python/src/joint.cpp python/src/joint3d.cpp python/src/paths.cpp python/src/batch.cpp)
+    python/src/joint.cpp python/src/joint3d.cpp python/src/paths.cpp python/src/batch.cpp
+    python/src/parameter_table.cpp)
   target_link_libraries(_core PRIVATE infilljoint)
   infilljoint_link_batch_kernels(_core)
   infilljoint_optimize(_core)

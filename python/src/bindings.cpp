@@ -83,4 +83,5 @@ PYBIND11_MODULE(_core, m) {
   ipy::declare_joint3d(m);
   ipy::declare_paths(m);
   ipy::declare_batch(m);
+  ipy::declare_parameter_table(m);
 }

@@ -67,5 +67,6 @@ void declare_joint(py::module_ &m);       ///< Joint
 void declare_joint3d(py::module_ &m);     ///< Joint3D
 void declare_paths(py::module_ &m);       ///< Leg, drive
 void declare_batch(py::module_ &m);       ///< step_batch, step3d_batch, batch_isa, status_message, status_codes
+void declare_parameter_table(py::module_ &m);  ///< parameter_table, phi_sigma_cap, phi_cap_decades
 
 }  // namespace infilljoint_py

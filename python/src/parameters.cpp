@@ -96,7 +96,7 @@ void declare_parameters(py::module_ &m) {
   P.def(py::init(&from_kwargs));
   for (const auto &f : ij::parameter_fields) {
     const auto member = f.member;
-    const std::string doc = std::string(f.meaning) + " [" + f.unit + "]";
+    const std::string doc = std::string(f.meaning) + " [" + f.unit() + "]";
     P.def_property(
         f.name, [member](const ij::Parameters &p) { return p.*member; },
         [member, name = std::string(f.name)](ij::Parameters &p, py::handle v) {
@@ -133,7 +133,7 @@ Examples
 >>> print(f"{q.N_u0:.1f} {q.sigma_ref:.1f} {q.phi_deg:.1f}")
 20000.0 1000.0 29.0
 )doc");
-  P.def("si", [](const ij::Parameters &p) { return p.scaled(1e6, 1e-3); }, R"doc(The same relation in Pa and m, from parameters in MPa and mm.
+  P.def("si", [](const ij::Parameters &p) { return p.scaled(ij::si_stress_factor, ij::si_length_factor); }, R"doc(The same relation in Pa and m, from parameters in MPa and mm.
 
 Returns
 -------
