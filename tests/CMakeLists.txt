@@ -67,7 +67,8 @@ add_test(NAME joint3d COMMAND test_joint3d)
 # reproducers of the audit and a short soak; the 10^7-step soak with
 # -DINFILLJOINT_LONG_TESTS=ON and `ctest -L long`, or `test_hostile soak 10000000`.
 add_executable(test_hostile cpp/test_hostile.cpp)
-target_link_libraries(test_hostile PRIVATE infilljoint infilljoint_c)
+find_package(Threads REQUIRED)  # the long soak over threads (test_hostile soak N T)
+target_link_libraries(test_hostile PRIVATE infilljoint infilljoint_c Threads::Threads)
 add_test(NAME hostile COMMAND test_hostile)
 if(INFILLJOINT_LONG_TESTS)
   add_test(NAME hostile_soak_long COMMAND test_hostile soak 10000000)

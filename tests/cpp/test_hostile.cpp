@@ -4,7 +4,8 @@
 // state checks of zero increments, the parameter bounds.
 //
 //   test_hostile              the reproducers and a short soak (~2 s)
-//   test_hostile soak N       the soak with N steps (10^7: ctest -L long)
+//   test_hostile soak N [T]   the soak with N steps over T threads (default 1;
+//                             10^7: ctest -L long)
 #include <cfloat>
 #include <chrono>
 #include <cmath>
@@ -14,6 +15,7 @@
 #include <ctime>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "check.hpp"
@@ -33,6 +35,8 @@ double cpu_seconds() {
 
 bool same_bits(const ij_state &a, const ij_state &b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 bool same_bits(const ij_state3d &a, const ij_state3d &b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+// A slide the library accepts (check_state's test).
+bool slide_admissible(double slide) { return slide >= 0.0 && slide <= DBL_MAX; }
 
 // Every status of a batch call is written, also when the call is refused.
 void batch_status_always_written() {
@@ -219,23 +223,96 @@ void project_slide() {
       CHECK(c == (std::isfinite(slide) ? IJ_E_STATE : IJ_E_NONFINITE));
       CHECK(done == 77);
       CHECK(ij_step(m, &s, 1e-3, 0.0, 1e-8) < 0);  // the steps refuse it too
+      ij_state z = s;  // zero increments too (their shortcut did not read the slide: IJ_OK)
+      CHECK(ij_step(m, &z, 0.0, 0.0, 1e-8) == c && std::memcmp(&z, &s, sizeof z) == 0);
+      ij_state3d z3;
+      ij_state3d_init(m, &z3, 0.1, 0.0, 1.0);
+      z3.slide = slide;
+      const ij_state3d z3_before = z3;
+      CHECK(ij_step3d(m, &z3, 0.0, 0.0, 0.0, 1e-8) == c && same_bits(z3, z3_before));
     }
   }
   ij_model_destroy(m);
 }
 
+// The structure-of-arrays batch with a slide array (what Python's
+// step_batch(..., slide=) takes) against one explicit_step per contact (what
+// ij_step takes), on random states some with a slide check_state refuses
+// (NaN, inf, -1: the kernel, which does not read the slide, stepped them).
+void soa_batch_checks_the_slide() {
+  namespace ij = infilljoint;
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const double bad[] = {NAN, INFINITY, -1.0, -5e-324};
+  for (int extended = 0; extended < 2; ++extended) {
+    ij::Parameters p;
+    if (extended) p.line_dilatancy = 0.3;
+    ij::Model m;
+    CHECK(m.set(p) == ij::Status::ok);
+    constexpr std::size_t n = 300;  // several chunks, some with no bad slide
+    std::vector<ij::State> one(n);
+    std::vector<double> tau(n), sigma(n), u(n), gamma(n), opening(n), slide(n), dg(n), du(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      ij::State &s = one[i];
+      s.sigma = U(rng) < 0.1 ? 0.0 : std::pow(10.0, -6.0 + 8.0 * U(rng));
+      s.tau = (2.0 * U(rng) - 1.0) * m.t * s.sigma;
+      s.u = U(rng) - 0.5;
+      s.gamma = U(rng) - 0.5;
+      s.slide = i < 256 && U(rng) < 0.1 ? bad[i % 4] : (U(rng) < 0.5 ? 0.0 : U(rng));
+      dg[i] = U(rng) < 0.2 ? 0.0 : (U(rng) - 0.5) * std::pow(10.0, -6.0 + 5.0 * U(rng));
+      du[i] = U(rng) < 0.2 ? 0.0 : (U(rng) - 0.5) * std::pow(10.0, -6.0 + 5.0 * U(rng));
+      tau[i] = s.tau; sigma[i] = s.sigma; u[i] = s.u; gamma[i] = s.gamma; opening[i] = s.opening; slide[i] = s.slide;
+    }
+    std::vector<int> status(n, sentinel);
+    ij::step_batch(m, n, tau.data(), sigma.data(), u.data(), gamma.data(), opening.data(), dg.data(), du.data(),
+                   1e-8, status.data(), slide.data());
+    long refused = 0, differ = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      ij::State s = one[i];
+      const ij::State before = s;
+      const int c = static_cast<int>(ij::explicit_step(m, s, dg[i], du[i], 1e-8));
+      if (!slide_admissible(before.slide)) {
+        ++refused;
+        CHECK(c < 0);
+        CHECK(std::memcmp(&s, &before, sizeof s) == 0);
+      }
+      const bool same = status[i] == c && std::memcmp(&tau[i], &s.tau, 8) == 0 &&
+                        std::memcmp(&sigma[i], &s.sigma, 8) == 0 && std::memcmp(&u[i], &s.u, 8) == 0 &&
+                        std::memcmp(&gamma[i], &s.gamma, 8) == 0 && std::memcmp(&opening[i], &s.opening, 8) == 0 &&
+                        std::memcmp(&slide[i], &s.slide, 8) == 0;
+      differ += same ? 0 : 1;
+    }
+    std::printf("SoA batch with slides (%s): %ld of %zu contacts with a bad slide, %ld differ from explicit_step\n",
+                extended ? "line dilatancy" : "paper's relation", refused, n, differ);
+    CHECK(refused > 10);
+    CHECK(differ == 0);
+  }
+}
+
 // ---- the soak: random models, states and increments ----------------------
 
-// A call slower than this (thread CPU time) is counted as slow. The work
-// bound makes a step ~6-8 ms at most on an idle core; the limit leaves room
-// for the cache contention of a loaded CI machine (on this project's shared
-// 2-core machine: 13 of 8064 soak steps over 10 ms, max 15 ms).
-constexpr double slow_ms = 25.0;
+// The soak's limit on one call's thread CPU time: the 10 ms. The
+// work bounds keep the worst step near 2-3 ms on this project's machine
+// (bench/bench_work.cpp). The short soak of the default run counts calls
+// over 25 ms instead: it runs on CI machines of any speed under any load,
+// and shared caches under load slowed single calls here by up to 2x; it is
+// a guard against a lost bound (a step of 0.1-30 s), the long soak is the
+// measurement.
+constexpr double soak_limit_ms = 10.0;
+constexpr double short_soak_limit_ms = 25.0;
 
 struct Soak {
-  long steps = 0, ok = 0, warned = 0, failed = 0, batch_diff = 0, nonfinite = 0, outside = 0, slow = 0;
-  double max_ms = 0.0;
+  long steps = 0, models = 0, ok = 0, warned = 0, failed = 0, batch_diff = 0, nonfinite = 0, outside = 0, slow = 0;
+  long over_1ms = 0, over_3ms = 0;  // calls over 1 and 3 ms CPU
+  double max_ms = 0.0, limit_ms = 0.0;
   long codes[16] = {};  // by -code (0: success or warning)
+  void operator+=(const Soak &o) {
+    steps += o.steps; models += o.models; ok += o.ok; warned += o.warned; failed += o.failed;
+    batch_diff += o.batch_diff; nonfinite += o.nonfinite; outside += o.outside; slow += o.slow;
+    over_1ms += o.over_1ms; over_3ms += o.over_3ms;
+    max_ms = std::max(max_ms, o.max_ms);
+    for (int c = 0; c < 16; ++c) codes[c] += o.codes[c];
+  }
 };
 
 void random_model(std::mt19937_64 &rng, ij_model *m) {
@@ -269,8 +346,7 @@ double random_increment(std::mt19937_64 &rng) {
 }
 
 template <class S, class Step, class Batch>
-void soak_batch(Soak &k, std::vector<S> &start, const std::vector<double> *inc, Step &&step, Batch &&batch,
-                double max_ms) {
+void soak_batch(Soak &k, std::vector<S> &start, Step &&step, Batch &&batch) {
   const size_t n = start.size();
   std::vector<S> one = start, many = start;
   std::vector<int> codes(n), bcodes(n, sentinel);
@@ -279,7 +355,9 @@ void soak_batch(Soak &k, std::vector<S> &start, const std::vector<double> *inc, 
     codes[i] = step(one[i], i);
     const double ms = 1e3 * (cpu_seconds() - t0);
     k.max_ms = std::max(k.max_ms, ms);
-    k.slow += ms > max_ms ? 1 : 0;
+    k.slow += ms > k.limit_ms ? 1 : 0;
+    k.over_1ms += ms > 1.0 ? 1 : 0;
+    k.over_3ms += ms > 3.0 ? 1 : 0;
     ++k.steps;
     if (codes[i] == IJ_OK) ++k.ok;
     else if (codes[i] > 0) ++k.warned;
@@ -288,7 +366,6 @@ void soak_batch(Soak &k, std::vector<S> &start, const std::vector<double> *inc, 
   batch(many, bcodes);
   for (size_t i = 0; i < n; ++i)
     if (!same_bits(one[i], many[i]) || codes[i] != bcodes[i]) ++k.batch_diff;
-  static_cast<void>(inc);
 }
 
 // After a success the state is one the library accepts (a zero step checks it).
@@ -307,16 +384,33 @@ void count_domain(Soak &k, const ij_model *m, const ij_state3d &s, int code) {
   if (ij_step3d(m, &c, 0.0, 0.0, 0.0, 1e-8) < 0) ++k.outside;
 }
 
-Soak soak(long total, unsigned seed) {
+void print_soak(const char *what, const Soak &k) {
+  std::printf("%s: %ld steps over %ld models: %ld ok, %ld tolerance not met, %ld refused; "
+              "%ld batch/single differences, %ld non-finite, %ld outside the domain, %ld over %g ms "
+              "(max %.3g ms CPU; %ld over 1 ms, %ld over 3 ms)\n",
+              what, k.steps, k.models, k.ok, k.warned, k.failed, k.batch_diff, k.nonfinite, k.outside, k.slow,
+              k.limit_ms, k.max_ms, k.over_1ms, k.over_3ms);
+}
+
+// One thread's part of the soak: `total` steps from `seed`.
+Soak soak_part(long total, unsigned seed, double limit_ms, bool progress) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> U(0.0, 1.0);
   Soak k;
+  k.limit_ms = limit_ms;
   constexpr size_t batch = 64;
-  long models = 0;
+  long next_report = 250000;
   while (k.steps < total) {
+    if (progress && k.steps >= next_report) {  // a long soak's partial counts, in case it is cut short
+      char what[64];
+      std::snprintf(what, sizeof what, "soak part (seed %u) so far", seed);
+      print_soak(what, k);
+      std::fflush(stdout);
+      next_report += 250000;
+    }
     ij_model *m = ij_model_create();
     random_model(rng, m);
-    ++models;
+    ++k.models;
     double t = 0.0;
     ij_model_get(m, "phi_deg", &t);
     t = std::tan(t * M_PI / 180.0);
@@ -343,7 +437,7 @@ Soak soak(long total, unsigned seed) {
         du[i] = random_increment(rng);
       }
       const bool tangent = round == 3;
-      soak_batch(k, s2, nullptr,
+      soak_batch(k, s2,
                  [&](ij_state &s, size_t i) {
                    if (!tangent) {
                      const ij_state s0 = s;
@@ -364,9 +458,8 @@ Soak soak(long total, unsigned seed) {
                  [&](std::vector<ij_state> &v, std::vector<int> &codes) {
                    if (tangent) ij_step_batch_tangent(m, batch, v.data(), dg.data(), du.data(), tol, Dm.data(), codes.data());
                    else ij_step_batch(m, batch, v.data(), dg.data(), du.data(), tol, codes.data());
-                 },
-                 slow_ms);
-      soak_batch(k, s3, nullptr,
+                 });
+      soak_batch(k, s3,
                  [&](ij_state3d &s, size_t i) {
                    const int c = ij_step3d(m, &s, dg[i], dg2[i], du[i], tol);
                    count_domain(k, m, s, c);
@@ -374,15 +467,29 @@ Soak soak(long total, unsigned seed) {
                  },
                  [&](std::vector<ij_state3d> &v, std::vector<int> &codes) {
                    ij_step3d_batch(m, batch, v.data(), dg.data(), dg2.data(), du.data(), tol, codes.data());
-                 },
-                 slow_ms);
+                 });
     }
     ij_model_destroy(m);
   }
-  std::printf("soak: %ld steps over %ld models: %ld ok, %ld tolerance not met, %ld refused; "
-              "%ld batch/single differences, %ld non-finite, %ld outside the domain, %ld over 25 ms "
-              "(max %.3g ms CPU)\n",
-              k.steps, models, k.ok, k.warned, k.failed, k.batch_diff, k.nonfinite, k.outside, k.slow, k.max_ms);
+  return k;
+}
+
+// The soak over `threads` threads (each its own models, from seed + part;
+// one thread: from seed), each call timed in its thread's CPU time.
+Soak soak(long total, unsigned seed, double limit_ms, int threads = 1) {
+  std::vector<Soak> parts(static_cast<size_t>(threads));
+  std::vector<std::thread> pool;
+  for (int i = 0; i < threads; ++i)
+    pool.emplace_back([&, i] {
+      parts[static_cast<size_t>(i)] =
+          soak_part(total / threads + (i == 0 ? total % threads : 0), seed + static_cast<unsigned>(i), limit_ms,
+                    total >= 2000000);
+    });
+  for (std::thread &t : pool) t.join();
+  Soak k;
+  k.limit_ms = limit_ms;
+  for (const Soak &p : parts) k += p;
+  print_soak("soak", k);
   std::printf("refusals by code:");
   for (int c = 1; c < 16; ++c)
     if (k.codes[c]) std::printf(" %d: %ld", -c, k.codes[c]);
@@ -401,8 +508,10 @@ void check_soak(const Soak &k) {
 }  // namespace
 
 int main(int argc, char **argv) {
-  if (argc == 3 && std::string(argv[1]) == "soak") {
-    check_soak(soak(std::atol(argv[2]), 2027));
+  if ((argc == 3 || argc == 4) && std::string(argv[1]) == "soak") {
+    const int threads = argc == 4 ? std::atoi(argv[3]) : 1;
+    if (threads < 1 || threads > 64) return 2;
+    check_soak(soak(std::atol(argv[2]), 2027, soak_limit_ms, threads));
     return CHECK_REPORT();
   }
   batch_status_always_written();
@@ -411,6 +520,7 @@ int main(int argc, char **argv) {
   work_bound();
   parameter_bounds();
   project_slide();
-  check_soak(soak(8000, 7));
+  soa_batch_checks_the_slide();
+  check_soak(soak(8000, 7, short_soak_limit_ms));
   return CHECK_REPORT();
 }

@@ -208,7 +208,7 @@ using infilljoint::check_tolerance;
 inline bool slide_ok(double slide) noexcept { return slide >= 0.0 && slide <= DBL_MAX; }
 
 // A zero increment at a closed state strictly below the line (every field
-// finite, sigma normal, the paper's relation): what the scalar step does
+// finite, the slide admissible, sigma normal, the paper's relation): what the scalar step does
 // there without the integrator, which takes about ten explicit steps' time
 // to find that nothing moves (5 % zero increments in bench_host made a
 // third of the cost of ij_step3d). advance() checks such a state (it is inside the
@@ -224,7 +224,7 @@ inline bool zero_increment_inside(const Model &m, double T2, double sigma, doubl
 inline bool zero_increment(const Model &m, State &s, double dgamma, double du, double tol) noexcept {
   // rest: NaN if u or gamma is not finite
   const double rest = s.u * 0.0 + s.gamma * 0.0;
-  if (!(dgamma == 0.0 && du == 0.0 && s.opening == 0.0 && check_tolerance(tol) == Status::ok &&
+  if (!(dgamma == 0.0 && du == 0.0 && s.opening == 0.0 && slide_ok(s.slide) && check_tolerance(tol) == Status::ok &&
         zero_increment_inside(m, s.tau * s.tau, s.sigma, rest)))
     return false;
   s.flags = 0;
@@ -233,8 +233,8 @@ inline bool zero_increment(const Model &m, State &s, double dgamma, double du, d
 inline bool zero_increment(const Model &m, State3D &s, double dgamma1, double dgamma2, double du,
                            double tol) noexcept {
   const double rest = s.u * 0.0 + s.gamma1 * 0.0 + s.gamma2 * 0.0;
-  if (!(dgamma1 == 0.0 && dgamma2 == 0.0 && du == 0.0 && s.opening == 0.0 && check_tolerance(tol) == Status::ok &&
-        zero_increment_inside(m, s.tau1 * s.tau1 + s.tau2 * s.tau2, s.sigma, rest)))
+  if (!(dgamma1 == 0.0 && dgamma2 == 0.0 && du == 0.0 && s.opening == 0.0 && slide_ok(s.slide) &&
+        check_tolerance(tol) == Status::ok && zero_increment_inside(m, s.tau1 * s.tau1 + s.tau2 * s.tau2, s.sigma, rest)))
     return false;
   s.gamma1 += dgamma1;
   s.gamma2 += dgamma2;
@@ -417,16 +417,28 @@ Status explicit_batch(const Model &m, std::size_t n, const BatchArrays &a, doubl
     return detail::refuse_all(n, a.status, Status::invalid_state);
   const ExplicitConstants &c = m.explicit_constants;
   return detail::for_each_chunk(n, threads, stats, [&](std::size_t i0, std::size_t len, detail::FirstFailure &first) {
+    constexpr std::size_t C = detail::explicit_chunk_size;
     double *op = Opts::opening && a.opening ? a.opening + i0 : nullptr;
     double *sl = a.slide ? a.slide + i0 : nullptr;
-    const detail::ChunkView v{a.tau + i0, nullptr, a.sigma + i0, a.u + i0, a.gamma + i0, nullptr, op,
+    double *const sg = a.sigma + i0;
+    // The kernel does not read the slide: a chunk with a slide check_state
+    // refuses is stepped on a copy of sigma that is NaN there (the kernel
+    // refuses it, the scalar step then refuses the state with its own code,
+    // as one call does), and sigma is copied back for the other contacts.
+    bool bad_slide = false;
+    for (std::size_t j = 0; sl && j < len; ++j) bad_slide = bad_slide || !detail::slide_ok(sl[j]);
+    double sigma_copy[C];
+    if (bad_slide)
+      for (std::size_t j = 0; j < len; ++j) sigma_copy[j] = detail::slide_ok(sl[j]) ? sg[j] : NAN;
+    const detail::ChunkView v{a.tau + i0, nullptr, bad_slide ? sigma_copy : sg, a.u + i0, a.gamma + i0, nullptr, op,
                               a.dgamma + i0, nullptr, a.du + i0};
     double *t[4] = {nullptr, nullptr, nullptr, nullptr};
     if constexpr (Opts::tangent)
       for (int k = 0; k < 4; ++k) t[k] = a.tangent[k] + i0;
     auto scalar = [&](std::size_t j) {
       State s;
-      s.tau = v.tau1[j]; s.sigma = v.sigma[j]; s.u = v.u[j]; s.gamma = v.gamma1[j];
+      s.tau = v.tau1[j]; s.sigma = bad_slide && !detail::slide_ok(sl[j]) ? sg[j] : v.sigma[j];
+      s.u = v.u[j]; s.gamma = v.gamma1[j];
       if (op) s.opening = op[j];
       if (sl) s.slide = sl[j];
       const Status st = detail::fallback_one<Opts, Fallback>(m, s, v.dgamma1[j], v.du[j], tol);
@@ -437,14 +449,17 @@ Status explicit_batch(const Model &m, std::size_t n, const BatchArrays &a, doubl
       }
       return st;
     };
-    unsigned char need[detail::explicit_chunk_size];
+    unsigned char need[C];
     const detail::ChunkCounts k = detail::explicit_chunk_path<Opts, false>(c, tol, i0, len, v, t, need, a.status, first, scalar);
+    if (bad_slide)
+      for (std::size_t j = 0; j < len; ++j)
+        if (detail::slide_ok(sl[j])) sg[j] = sigma_copy[j];
     if constexpr (Opts::tangent) {
       // not one explicit step: the tangent at the end state, moduli frozen
       for (std::size_t j = 0; j < len; ++j) {
         if (need[j] != detail::contact_substepped && need[j] != detail::contact_refused) continue;
         double J[4];
-        detail::tangent_at(m, v.tau1[j], v.sigma[j], v.dgamma1[j], v.du[j], J);
+        detail::tangent_at(m, v.tau1[j], sg[j], v.dgamma1[j], v.du[j], J);
         for (int q = 0; q < 4; ++q) t[q][j] = J[q];
       }
     }
