@@ -26,7 +26,7 @@ int main() { return 0; }
     list(APPEND IJ_BENCH_FLAGS -mprefer-vector-width=512)
   endif()
 endif()
-foreach(b bench_batch bench_paths bench_extensions bench_worst)
+foreach(b bench_batch bench_paths bench_extensions bench_worst bench_work)
   add_executable(${b} ${b}.cpp)
   target_link_libraries(${b} PRIVATE infilljoint)
   if(b STREQUAL bench_batch AND NOT INFILLJOINT_NATIVE)

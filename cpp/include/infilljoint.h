@@ -14,12 +14,12 @@
  * test `< 0` for a failure need no change. Functions never print.
  *
  * Work bound (docs/stability.md): every step call does at most about 160
- * evaluations of the explicit fast path plus IJ_STEP_EVALUATIONS (45000;
- * ij_step3d_cns: IJ_CNS_EVALUATIONS, 30000; any step of a model with an
- * extension on: IJ_EXTENDED_EVALUATIONS, 6000) evaluations of the moduli in
- * the integrator (and one last Runge-Kutta step), whatever the parameters,
- * state, increment and tolerance: under 10 ms on a current
- * core. Tolerances below 1e-14 are refused (IJ_E_TOLERANCE).
+ * evaluations of the explicit fast path plus IJ_STEP_EVALUATIONS
+ * (ij_step3d_cns: IJ_CNS_EVALUATIONS; any step of a model with an extension
+ * on: IJ_EXTENDED_EVALUATIONS) evaluations of the moduli in the integrator
+ * (and one last Runge-Kutta step), whatever the parameters, state,
+ * increment and tolerance: a few milliseconds at most on a current core.
+ * Tolerances below 1e-14 are refused (IJ_E_TOLERANCE).
  * Threads: an ij_model is read-only during steps, so one model may serve
  * any number of threads stepping distinct states. */
 #ifndef INFILLJOINT_H
@@ -46,9 +46,9 @@ extern "C" {
 
 /* The work bound of one step's integrator, in evaluations of the moduli
  * (infilljoint::host_step_evaluations; docs/stability.md). */
-#define IJ_STEP_EVALUATIONS 45000
+#define IJ_STEP_EVALUATIONS 15000
 /* The same for a CNS step (ij_step3d_cns), which solves du at each stage. */
-#define IJ_CNS_EVALUATIONS 30000
+#define IJ_CNS_EVALUATIONS 10000
 /* The same for any step of a model with an extension on (each evaluation of
  * its law costs several transcendentals). */
 #define IJ_EXTENDED_EVALUATIONS 6000

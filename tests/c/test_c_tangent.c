@@ -62,9 +62,11 @@ static void test_open_errors_batch(void) {
   const double dg[3] = {1e-3, 0.0, 2e-3}, du[3] = {-1.0, 0.0, 1e-4};
   int status[3], i, k, rb;
   CHECK(ij_state_init(m, &s, 0.2, 0.5) == IJ_OK);
-  /* opens: D exactly zero */
+  /* opens: D exactly zero (0.5 mm of extension at tol 1e-10 passes the host
+     work bound's forced part: done with IJ_W_TOLERANCE, the joint open) */
   keep = s;
-  CHECK(ij_step_tangent(m, &keep, 0.01, -0.5, tol, D) == IJ_OK);
+  rb = ij_step_tangent(m, &keep, 0.01, -0.5, tol, D);
+  CHECK(rb == IJ_OK || rb == IJ_W_TOLERANCE);
   CHECK((keep.flags & IJ_FLAG_OPEN) != 0);
   CHECK(D[0] == 0.0 && D[1] == 0.0 && D[2] == 0.0 && D[3] == 0.0);
   /* errors: state and D unchanged */

@@ -151,13 +151,30 @@ void reaching_the_line(const Model &m) {
   CHECK((r.flags & flag_sliding) != 0);
   for (double tol : {1e-8, 1e-10}) {
     State3D a = s0, b = s0;
-    CHECK(step3d(m, a, d1, d2, dn, tol) == Status::ok);
-    CHECK(explicit_step3d(m, b, d1, d2, dn, tol) == Status::ok);
-    std::printf("onto the line, tol %g: error / tol %.3f (step3d), %.3f (explicit_step3d)\n", tol,
-                err(a, r) / tol, err(b, r) / tol);
+    StepStats work;
+    CHECK(step3d(m, a, d1, d2, dn, tol, &work) == Status::ok);
+    // the host path (the host work bound): at tol 1e-8 within it (8,595
+    // evaluations); at 1e-10 the increment takes 36,658, past the bound's
+    // forced part: done and flagged, its error that of the forced pieces
+    // (2.6e-4 here), the state sliding on the line
+    const Status host = explicit_step3d(m, b, d1, d2, dn, tol);
+    std::printf("onto the line, tol %g: error / tol %.3f (step3d, %ld evaluations), %.3f (explicit_step3d, status %d)\n",
+                tol, err(a, r) / tol, work.evaluations, err(b, r) / tol, static_cast<int>(host));
     CHECK(err(a, r) <= 10.0 * tol + unc && (a.flags & flag_sliding));
-    CHECK(err(b, r) <= 10.0 * tol + unc && (b.flags & flag_sliding));
+    CHECK((b.flags & flag_sliding) != 0);
+    if (work.evaluations < host_step_evaluations - host_step_evaluations / 10) {
+      CHECK(host == Status::ok);
+      CHECK(err(b, r) <= 10.0 * tol + unc);
+    } else {
+      CHECK(host == Status::tolerance_not_met);
+      CHECK(err(b, r) <= 5e-4);
+    }
   }
+  // the tol 1e-8 case is the one the bound must keep
+  State3D a = s0;
+  StepStats work;
+  CHECK(step3d(m, a, d1, d2, dn, 1e-8, &work) == Status::ok);
+  CHECK(work.evaluations < host_step_evaluations - host_step_evaluations / 10);
 }
 
 }  // namespace

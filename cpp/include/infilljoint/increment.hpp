@@ -60,17 +60,20 @@ struct StepObserver {
 // within the domain. Past the whole bound a straight increment finishes
 // in detail::finish_pieces explicit steps brought back into the domain
 // (integrator.hpp), a mixed one fails (too_many_substeps, state unchanged).
-// An evaluation costs ~150 ns with the paper's relation and ~1 us with an
-// extension on (its law takes pow, log10, tan and exp): the bounds keep a
-// step under 10 ms. 45,000 keeps the host path's accuracy tests below the
-// forced part (90 %, 40,500): one 3D increment onto the line at tol 1e-10
-// takes 36,658, a 1 mm tangent step from sigma = 1 at tol 1e-10 37,365.
-constexpr long host_step_evaluations = 45000;
+// The bounds keep the worst host step near 2-3 ms CPU (an evaluation costs
+// 150-250 ns with the paper's relation, up to ~500 ns with an extension on,
+// ~270 ns under mixed control) while ordinary host steps do not reach them
+// (bench/bench_work.cpp measures both; the figures in docs/stability.md).
+// What a lower bound gives up: tight tolerances on long increments, e.g. a
+// 3D increment of 0.056 mm onto the line takes 8,595 evaluations at tol
+// 1e-8 (below the forced part) but 36,658 at 1e-10, which the host path
+// then finishes with tolerance_not_met.
+constexpr long host_step_evaluations = 15000;
 constexpr long host_extended_evaluations = 6000;
 // Mixed control (ij_step3d_cns) solves du at every stage (2-3 evaluations
-// each, ~270 ns); its last resort is a failure (state unchanged), as there
-// is no explicit finish for it.
-constexpr long host_mixed_evaluations = 30000;
+// each); its last resort is a failure (state unchanged), as there is no
+// explicit finish for it.
+constexpr long host_mixed_evaluations = 10000;
 constexpr long analysis_step_evaluations = 4000000;
 constexpr int forced_pieces = 4;
 
