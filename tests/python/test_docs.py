@@ -94,3 +94,28 @@ def test_history_check_can_fail():
     head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short=7", "HEAD"], capture_output=True, text=True)
     if head.returncode == 0:
         assert _commits_named(f"see {head.stdout.strip()}") == [head.stdout.strip()]
+
+
+WORK_BOUNDS = re.compile(r"#define (IJ_(?:STEP|CNS|EXTENDED)_EVALUATIONS) (\d+)")
+
+
+def _bounds_stated(text: str) -> dict[str, set[int]]:
+    """Every figure written right before a work bound's macro ('N (`IJ_..._EVALUATIONS`)'), by macro."""
+    out: dict[str, set[int]] = {}
+    for m in re.finditer(r"(\d[\d,]*)\s*\(?\s*`?(IJ_(?:STEP|CNS|EXTENDED)_EVALUATIONS)`?", text):
+        out.setdefault(m.group(2), set()).add(int(m.group(1).replace(",", "")))
+    return out
+
+
+def test_work_bounds_have_one_source():
+    """The header's macros are the bounds; the manual states the same figures
+    (the macros' comments name no figure of their own)."""
+    macros = {name: int(v) for name, v in WORK_BOUNDS.findall(HEADER.read_text())}
+    assert set(macros) == {"IJ_STEP_EVALUATIONS", "IJ_CNS_EVALUATIONS", "IJ_EXTENDED_EVALUATIONS"}
+    stated = _bounds_stated((DOCS / "stability.md").read_text())
+    assert set(stated) == set(macros), "docs/stability.md: every work bound with its macro"
+    for name, values in stated.items():
+        assert values == {macros[name]}, (name, values, macros[name])
+    comments = re.sub(r"#define IJ_\w+_EVALUATIONS \d+", "", HEADER.read_text())
+    assert _bounds_stated(comments) == {}, "infilljoint.h: a figure beside a macro's name (state it once, in the #define)"
+    assert _bounds_stated("45,000 (`IJ_STEP_EVALUATIONS`)") == {"IJ_STEP_EVALUATIONS": {45000}}  # the check can fail
