@@ -399,14 +399,14 @@ Soak soak_part(long total, unsigned seed, double limit_ms, bool progress) {
   Soak k;
   k.limit_ms = limit_ms;
   constexpr size_t batch = 64;
-  long next_report = 250000;
+  long next_report = 50000;
   while (k.steps < total) {
     if (progress && k.steps >= next_report) {  // a long soak's partial counts, in case it is cut short
       char what[64];
       std::snprintf(what, sizeof what, "soak part (seed %u) so far", seed);
       print_soak(what, k);
       std::fflush(stdout);
-      next_report += 250000;
+      next_report += 50000;
     }
     ij_model *m = ij_model_create();
     random_model(rng, m);
