@@ -72,6 +72,38 @@ def test_batch_equals_batch_of_one_bit_for_bit():
             assert ob[0] == op[i]
 
 
+@pytest.mark.parametrize("p", [P, ij.Parameters(line_dilatancy=0.3)], ids=["paper", "line_dilatancy"])
+def test_batch_with_slides_refuses_a_bad_slide_as_one_contact(p):
+    """The slide array (the structure-of-arrays path): a NaN, infinite or
+    negative slide is refused with its code and the contact kept, zero
+    increments too, as in a batch of one (the kernel, which does not read the
+    slide, stepped such contacts)."""
+    rng = np.random.default_rng(8)
+    n = 300  # two chunks, the second without a bad slide
+    sigma = 10.0 ** rng.uniform(-3, 1, n)
+    tau = rng.uniform(-0.9, 0.9, n) * T * sigma
+    slide = np.where(rng.random(n) < 0.5, 0.0, rng.random(n))
+    bad = (np.arange(n) < 256) & (rng.random(n) < 0.15)
+    slide[bad] = np.array([math.nan, math.inf, -1.0])[np.arange(n)[bad] % 3]
+    dg = np.where(rng.random(n) < 0.2, 0.0, rng.normal(0, 1, n) * 10.0 ** rng.uniform(-6, -2, n))
+    du = np.where(rng.random(n) < 0.2, 0.0, rng.normal(0, 1, n) * 10.0 ** rng.uniform(-6, -2, n))
+    a = [tau.copy(), sigma.copy(), np.zeros(n), np.zeros(n)]
+    sl = slide.copy()
+    st = _core.step_batch(p, *a, dg, du, opening=np.zeros(n), slide=sl)
+    assert bad.sum() > 20
+    assert np.all(st[bad] == np.where(np.isnan(slide[bad]) | np.isinf(slide[bad]),
+                                      _core.status_codes["IJ_E_NONFINITE"], _core.status_codes["IJ_E_STATE"]))
+    assert np.all(a[0][bad] == tau[bad]) and np.all(a[1][bad] == sigma[bad])
+    for i in range(n):
+        b = [tau[i:i + 1].copy(), sigma[i:i + 1].copy(), np.zeros(1), np.zeros(1)]
+        sb1 = slide[i:i + 1].copy()
+        sb = _core.step_batch(p, *b, dg[i:i + 1], du[i:i + 1], opening=np.zeros(1), slide=sb1)
+        assert sb[0] == st[i]
+        for k in range(4):
+            assert b[k][0] == a[k][i]
+        assert sb1[0] == sl[i] or (math.isnan(sb1[0]) and math.isnan(sl[i]))
+
+
 @pytest.mark.parametrize("d", [(5e-324, 0.0), (0.0, 5e-324), (1e-200, -3e-201), (-1e-110, 1e-110)])
 def test_tangent_finite_for_tiny_increments(d):
     # was: all NaN with a success status (|d|^-3 overflowed)
