@@ -48,7 +48,7 @@ extern "C" {
  * (infilljoint::host_step_evaluations; docs/stability.md). */
 #define IJ_STEP_EVALUATIONS 15000
 /* The same for a CNS step (ij_step3d_cns), which solves du at each stage. */
-#define IJ_CNS_EVALUATIONS 10000
+#define IJ_CNS_EVALUATIONS 8000
 /* The same for any step of a model with an extension on (each evaluation of
  * its law costs several transcendentals). */
 #define IJ_EXTENDED_EVALUATIONS 6000

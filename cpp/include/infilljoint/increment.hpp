@@ -73,7 +73,7 @@ constexpr long host_extended_evaluations = 6000;
 // Mixed control (ij_step3d_cns) solves du at every stage (2-3 evaluations
 // each); its last resort is a failure (state unchanged), as there is no
 // explicit finish for it.
-constexpr long host_mixed_evaluations = 10000;
+constexpr long host_mixed_evaluations = 8000;
 constexpr long analysis_step_evaluations = 4000000;
 constexpr int forced_pieces = 4;
 
