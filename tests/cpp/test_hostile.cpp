@@ -4,8 +4,9 @@
 // state checks of zero increments, the parameter bounds.
 //
 //   test_hostile              the reproducers and a short soak (~2 s)
-//   test_hostile soak N [T]   the soak with N steps over T threads (default 1;
-//                             10^7: ctest -L long)
+//   test_hostile soak N [T [SEED]]  the soak with N steps over T threads (default 1)
+//                             from SEED (default 2027; thread i: SEED + i); 10^7:
+//                             ctest -L long, or tools/soak.sh in resumable parts
 #include <cfloat>
 #include <chrono>
 #include <cmath>
@@ -508,10 +509,13 @@ void check_soak(const Soak &k) {
 }  // namespace
 
 int main(int argc, char **argv) {
-  if ((argc == 3 || argc == 4) && std::string(argv[1]) == "soak") {
-    const int threads = argc == 4 ? std::atoi(argv[3]) : 1;
-    if (threads < 1 || threads > 64) return 2;
-    check_soak(soak(std::atol(argv[2]), 2027, soak_limit_ms, threads));
+  // soak N [THREADS [SEED]]: a part of a long soak from its own seed (tools/soak.sh runs 10^7 steps as
+  // parts, so it can be resumed where a machine is not free for hours)
+  if (argc >= 3 && argc <= 5 && std::string(argv[1]) == "soak") {
+    const int threads = argc >= 4 ? std::atoi(argv[3]) : 1;
+    const long seed = argc == 5 ? std::atol(argv[4]) : 2027;
+    if (threads < 1 || threads > 64 || seed < 0 || seed > 4000000000L) return 2;
+    check_soak(soak(std::atol(argv[2]), static_cast<unsigned>(seed), soak_limit_ms, threads));
     return CHECK_REPORT();
   }
   batch_status_always_written();
