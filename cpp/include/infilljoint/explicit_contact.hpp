@@ -137,6 +137,14 @@ constexpr double substep_error_ratio(int M) noexcept { return static_cast<double
 // x1 = x0 + dx and sigma1 = sigma0 (1 + y), exp(-x1/t) = exp(-x0/t) exp(-dx/t)
 // and (sigma1)^n = sigma0^n (1+y)^n by short series, valid (and required:
 // otherwise the contact is refused) for |dx/t| ln(base) <= 1/8, |y| <= 1/32.
+//
+// Why one ~200-line body: it is the loop body the batch kernels vectorise
+// (omp simd, no branches, every test a mask), and its stages (frame, start
+// evaluation, Euler end point, tangent weights, error estimate, commit) share
+// some forty intermediate values; split into functions, those would travel in
+// structs the vectoriser must take apart again, for no gain in reading. The
+// stages are marked by comments instead; the scalar integrator is the
+// reference it is tested against (test_explicit, test_dispatch).
 template <class Opts, bool D3>
 INFILLJOINT_INLINE ContactCode explicit_contact(const ExplicitConstants &c, double tol, double &tau1, double &tau2,
                                                   double &sigma, double &u, double &gamma1, double &gamma2,
