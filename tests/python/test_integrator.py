@@ -510,17 +510,19 @@ def test_domain_with_random_parameters_report():
     print("random parameter sets:", _random_param_counts)
 
 
-@pytest.mark.slow  # spends the whole substep budget (~7 s)
-@pytest.mark.xfail(strict=True, raises=RuntimeError,
-                   reason="known: grazing of the Mohr-Coulomb line at small sigma (interior flow tangent to "
-                          "it) makes the integrator chatter line <-> interior until the substep budget is "
-                          "spent; a clean failure (state unchanged), seen only with non-default parameters")
-def test_grazing_line_chatter_known_failure():
+def test_grazing_line_chatter_ends_within_the_work_bound():
+    """Grazing of the Mohr-Coulomb line at small sigma (interior flow tangent
+    to it) makes the integrator chatter line <-> interior. It used to spend
+    the whole substep budget (~7 s) and refuse the step; the work bound now
+    ends it with the tolerance warning, the state advanced and within the
+    domain (docs/stability.md)."""
     p = ij.Parameters(phi_deg=31.383814504181178, phi_c_deg=0.0, N_gamma0=10.454266456611476,
                       N_gamma_dil=1.0348517470158334, G_gamma0=4.651615894683048, G_gammaf=0.7001301811310564,
                       N_u0=1.741696937697553, N_uf=13.989622688199054, G_u_max_plus=0.48097188307613264,
                       G_u_max_minus=4.653470819651073, dilatancy_unload_ratio=0.3247863154993404,
                       normal_unload_ratio=2.977298683797842)
     j = ij.Joint(p, tau=0.0011390151962505594, sigma=0.0019772351784682033)
-    j.step(-0.12057981153583289, -0.027846782287875023, 1e-8)
-    assert abs(j.tau) <= j.sigma * p.tan_phi * (1 + 1e-12)
+    with pytest.warns(RuntimeWarning, match="tolerance not met within the work bound"):
+        j.step(-0.12057981153583289, -0.027846782287875023, 1e-8)
+    assert j.gamma == -0.12057981153583289 and j.u == -0.027846782287875023  # the whole increment taken
+    assert j.sigma >= 0.0 and abs(j.tau) <= j.sigma * p.tan_phi * (1 + 1e-12)

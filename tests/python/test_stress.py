@@ -12,6 +12,7 @@ import infilljoint as ij
 
 P = ij.Parameters()
 T = math.tan(math.radians(P.phi_deg))
+W_TOLERANCE = ij._core.status_codes["IJ_W_TOLERANCE"]  # done, tolerance not met within the work bound
 TC = math.tan(math.radians(P.phi_c_deg))
 
 
@@ -57,6 +58,7 @@ def batch_walk(contacts, steps, seed, compare_every=0):
     tau = rng.uniform(-0.99, 0.99, contacts) * T * sigma
     u, gamma, opening = np.zeros(contacts), np.zeros(contacts), np.zeros(contacts)
     worst = 0.0
+    warned = 0
     for k in range(steps):
         if k % 37 == 0:
             for c in rng.integers(0, contacts, max(1, contacts // 20)):
@@ -70,8 +72,11 @@ def batch_walk(contacts, steps, seed, compare_every=0):
         du[small] *= 1e-6
         before = (tau.copy(), sigma.copy(), u.copy(), gamma.copy(), opening.copy())
         st = ij.step_batch(P, tau, sigma, u, gamma, dg, du, tol=1e-6, opening=opening)
-        assert np.all(np.isin(st, [0, -7]))  # only a documented refusal may occur
-        failed = st != 0
+        # only a documented refusal (substep budget, state kept) or the work bound's warning
+        # (IJ_W_TOLERANCE: state advanced, within the domain, checked below) may occur
+        assert np.all(np.isin(st, [0, W_TOLERANCE, -7]))
+        warned += int(np.count_nonzero(st == W_TOLERANCE))
+        failed = st < 0
         for a, b in zip((tau, sigma, u, gamma, opening), before):
             np.testing.assert_array_equal(a[failed], b[failed])
         admissible(tau, sigma, u, gamma)
@@ -85,6 +90,7 @@ def batch_walk(contacts, steps, seed, compare_every=0):
                 j = ij.Joint(P, tau=before[0][c], sigma=before[1][c])
                 j.step(dg[c], du[c], tol=1e-6)
                 worst = max(worst, abs(j.tau - tau[c]) / (1 + abs(j.tau)), abs(j.sigma - sigma[c]) / (1 + j.sigma))
+    assert warned <= contacts * steps // 1000  # the work bound is for hostile increments: rare here
     return worst
 
 
