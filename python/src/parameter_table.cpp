@@ -54,7 +54,7 @@ list of dict
 
 Examples
 --------
->>> row = parameter_table()[0]
+>>> row = ij._core.parameter_table()[0]
 >>> row["name"], row["unit"], row["si_factor"], row["plugin_index"]
 ('N_gamma0', 'stress/length', 1000000000.0, 1)
 )doc");
