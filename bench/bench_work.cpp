@@ -30,6 +30,7 @@
 
 #include "infilljoint/infilljoint.hpp"
 #include "infilljoint/joint3d.hpp"
+#include "random_parameters.hpp"
 
 namespace ij = infilljoint;
 
@@ -43,21 +44,11 @@ double cpu_seconds() {
 
 using U01 = std::uniform_real_distribution<double>;
 
-// test_hostile.cpp's random_model, on Parameters.
+// test_hostile.cpp's random_model, on Parameters: the paper's relation, then
+// in half the sets each extension on with probability 1/2.
 ij::Parameters soak_parameters(std::mt19937_64 &rng) {
   U01 U(0.0, 1.0);
-  auto lg = [&](double a, double b) { return a * std::pow(b / a, U(rng)); };
-  ij::Parameters p;
-  for (double ij::Parameters::*f : {&ij::Parameters::N_gamma0, &ij::Parameters::N_gamma_dil, &ij::Parameters::G_gamma0,
-                                    &ij::Parameters::G_gammaf, &ij::Parameters::N_u0, &ij::Parameters::N_uf,
-                                    &ij::Parameters::G_u_max_plus, &ij::Parameters::G_u_max_minus})
-    p.*f = lg(0.05, 50.0);
-  p.phi_deg = 10.0 + 50.0 * U(rng);
-  p.phi_c_deg = (p.phi_deg - 1.0) * U(rng);
-  p.dilatancy_unload_ratio = lg(0.2, 10.0);
-  p.normal_unload_ratio = lg(0.5, 10.0);
-  p.stiffness_decay_base = lg(1.5, 100.0);
-  p.normal_exponent = 0.05 + 0.9 * U(rng);
+  ij::Parameters p = infilljoint_bench::random_parameters(rng);
   const bool ext = U(rng) < 0.5;
   p.dphi_deg = ext && U(rng) < 0.5 ? 5.0 * U(rng) : 0.0;
   p.G_gamma0_exponent = ext && U(rng) < 0.5 ? 0.9 * U(rng) : 0.0;

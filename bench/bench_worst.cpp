@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "bench_clock.hpp"
+#include "random_parameters.hpp"
 #include "infilljoint/infilljoint.hpp"
 #include "infilljoint/joint3d.hpp"
 
@@ -41,22 +42,7 @@ Row time_calls(int reps, const std::function<long()> &call) {
   return {t[t.size() / 2], t.back(), ev};
 }
 
-ij::Parameters random_parameters(std::mt19937_64 &rng) {
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  auto lg = [&](double a, double b) { return a * std::pow(b / a, U(rng)); };
-  ij::Parameters p;
-  for (double ij::Parameters::*f : {&ij::Parameters::N_gamma0, &ij::Parameters::N_gamma_dil, &ij::Parameters::G_gamma0,
-                                    &ij::Parameters::G_gammaf, &ij::Parameters::N_u0, &ij::Parameters::N_uf,
-                                    &ij::Parameters::G_u_max_plus, &ij::Parameters::G_u_max_minus})
-    p.*f = lg(0.05, 50.0);
-  p.phi_deg = 10.0 + 50.0 * U(rng);
-  p.phi_c_deg = (p.phi_deg - 1.0) * U(rng);
-  p.dilatancy_unload_ratio = lg(0.2, 10.0);
-  p.normal_unload_ratio = lg(0.5, 10.0);
-  p.stiffness_decay_base = lg(1.5, 100.0);
-  p.normal_exponent = 0.05 + 0.9 * U(rng);
-  return p;
-}
+using infilljoint_bench::random_parameters;
 
 void print(const char *name, const Row &r, double ref_median) {
   std::printf("| %s | %.3g | %.3g | %.3g | %ld |\n", name, r.median_us, r.max_us, r.median_us / ref_median,
