@@ -195,6 +195,29 @@ def test_resume_refuses_other_sample_settings(tmp_path, capsys):
     assert "gamma_max" in capsys.readouterr().err
 
 
+def test_only_on_a_run_stopped_before_its_outputs(fake, tmp_path):
+    """An ensemble seed stopped midway (its sample recorded in work/sample.json,
+    no metadata.json yet): `--resume --only` runs just the named branch, keeps
+    the finished virgin CTD, and collects no leg of a branch that was stopped
+    (its raw file is not a leg)."""
+    out = tmp_path / "out"
+    assert _run(["--keep-work"], out) == 0
+    for f in out.iterdir():          # as if stopped in cnl_sigma01: no output written yet
+        if f.is_file():
+            f.unlink()
+    scr = out / "work" / "br_cnl_sigma01.screen"
+    scr.write_text(scr.read_text().replace("LEGEND cnl_sigma01:0", "PROGRESS"))
+    fake.unlink()
+    assert _run(["--resume", "--only", "cns_sigma05_K20", "--keep-work"], out) == 0
+    assert _branches_run(fake) == ["br_cns_sigma05_K20.in"]
+    files = {e["file"] for e in json.loads((out / "index.json").read_text())}
+    assert "cns_sigma05_K20.csv" in files and "ctd_virgin_load.csv" in files
+    assert "cnl_sigma01.csv" not in files and not (out / "cnl_sigma01.csv").exists()
+    # the sample's settings are still checked
+    assert (out / "metadata.json").unlink() is None
+    assert _run(["--resume", "--only", "cns_sigma05_K20", "--seed", "99"], out) == 2
+
+
 def _branches_run(calls: Path) -> list:
     """Names of the branch drivers LIGGGHTS was started on, in order."""
     return [m for line in calls.read_text().splitlines()

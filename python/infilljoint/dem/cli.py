@@ -77,8 +77,8 @@ def _add_run(sub) -> None:
     r.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override a Config field (expert use; recorded in metadata)")
     r.add_argument("--only", default=None, metavar="BRANCH[,BRANCH]",
-                   help="with --resume: re-run these branches (and the ones they "
-                        "start from); the other legs are collected from OUT/work")
+                   help="with --resume: re-run these branches (and the unfinished ones they "
+                        "start from); the finished legs are collected from OUT/work")
     r.add_argument("--resume", action="store_true",
                    help="continue the run in --out: reuse its prepared sample (refused if the "
                         "sample settings differ) and replace its outputs")

@@ -39,7 +39,7 @@ def _run_branches(req: _RunRequest, branches, common, gains, jobs, times, rerun:
     cfg, work = req.cfg, req.work
     jl = []
     for b in branches:
-        if req.reuse_branches and b.after not in rerun and branch_finished(cfg, b, work, common, gains):
+        if req.reuses(b.name) and b.after not in rerun and branch_finished(cfg, b, work, common, gains):
             drv, scr = work / f"br_{b.name}.in", work / f"br_{b.name}.screen"
             times[b.name] = max(scr.stat().st_mtime - drv.stat().st_mtime, 0.0)
             print(f"[{b.name}] reusing the finished branch of the earlier run", flush=True)
@@ -56,18 +56,20 @@ def _plan_outputs(cfg: Config):
 
 
 def _stored_settings(work: Path, out: Path, whole_run: bool):
-    """(where, settings) of the earlier run: the sample's (work/sample.json,
-    else the config in OUT/metadata.json) or, if whole_run, the run's
-    (metadata.json); None if there is no record."""
-    records = [(work / SAMPLE_RECORD, None), (out / "metadata.json", "config")]
-    for f, key in records[1:] if whole_run else records:
+    """(where, settings, whole) of the earlier run: the config in OUT/metadata.json
+    if whole_run and there is one (whole True: every setting is recorded), else the
+    sample's (work/sample.json, else the metadata's; whole False: the sample's
+    settings are what to check); None if there is no record."""
+    meta, sample = out / "metadata.json", work / SAMPLE_RECORD
+    records = [(meta, "config", True)] if whole_run and meta.is_file() else [(sample, None, False), (meta, "config", False)]
+    for f, key, whole in records:
         if f.is_file():
             try:
                 d = json.loads(f.read_text())
             except ValueError:
                 raise Refusal(f"{f}: not valid JSON: cannot check the stored sample's settings") from None
             d = d.get(key, {}) if key else d
-            return f, {k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items()}
+            return f, {k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items()}, whole
     return None
 
 
@@ -131,12 +133,15 @@ def preflight(cfg: Config, out: Path, np_procs: int, jobs: int, resume: bool, on
                 raise Refusal(f"{work}: --resume: no {SAMPLE_RECORD} or metadata.json records the settings of "
                               "the prepared sample, so they cannot be checked (run without --resume)")
             return
-        where, old = stored
+        where, old, whole = stored
         new = asdict(cfg)
         # a field the record lacks was added after that run, which ran as the deck before it
         # (config.LEGACY; a damped --only branch must not join legs run before the damping existed)
         default = dict(asdict(Config.smoke_config() if cfg.smoke else Config()), **LEGACY)
-        keys = list(new) if only else SAMPLE_FIELDS  # a partial re-run mixes with the legs already there
+        # a partial re-run mixes with the legs of an earlier finished run: every setting must match; with
+        # only the sample recorded (a run stopped before its outputs), the legs it collects are those whose
+        # branch finished with this run's very driver (branch_finished), so the sample's settings suffice
+        keys = list(new) if whole else SAMPLE_FIELDS
         for k in keys:
             was = old.get(k, default[k])
             if was != new[k]:
@@ -174,10 +179,10 @@ class _RunRequest:
     def work(self) -> Path:
         return self.out / "work"
 
-    @property
-    def reuse_branches(self) -> bool:
-        """A branch an earlier run finished is kept: --resume of the whole plan."""
-        return self.resume and not self.only_branches
+    def reuses(self, branch: str) -> bool:
+        """Whether a branch an earlier run finished (with the same driver) is kept:
+        with --resume, every branch but the ones --only names (those run again)."""
+        return self.resume and branch not in (self.only_branches or ())
 
 
 @dataclass
@@ -362,6 +367,10 @@ def _run_paths(req: _RunRequest, dv: dict, common: dict, gains: dict, sample: _S
     print(f"phase 3/3: {len(rest)} branches of loading paths, {req.jobs} at a time",
           flush=True)
     _run_branches(req, rest, common, gains, req.jobs, times, rerun)
+    if req.only_branches:
+        # a partial run collects the other legs from work/ only where their branch ran to its end
+        # with this very driver: a branch stopped midway left a raw file that is not a leg
+        all_rest = [b for b in all_rest if b in rest or branch_finished(cfg, b, work, common, gains)]
     return _Paths(virgin + all_rest, times, lam, lam_info, leg_gains, pv)
 
 
