@@ -82,6 +82,17 @@ int main(int argc, char **argv) {
           return st.evaluations;
         }),
         ref.median_us);
+  // the tangent carries the sensitivities through every evaluation (dual numbers): about twice a step's cost
+  print("the same through the tangent (step_tangent: ij_step_tangent's scalar path)", time_calls(201, [&] {
+          ij::State s;
+          s.tau = 0x1.e96ef0d16497cp-20; s.sigma = 0x1.42861124bc598p-18;
+          ij::StepStats st;
+          ij::Matrix2 D;
+          ij::step_tangent(table2, s, -0x1.0f4a0c851ec51p-14, -0x1.a9bf0e2287971p-9, 0x1.2d6ef82f15a1bp-30, D, &st,
+                           ij::host_step_evaluations);
+          return st.evaluations;
+        }),
+        ref.median_us);
   print("CNS from sigma 1e-16 MPa, K = 10 MPa/mm (Table 2, tol 1e-8)", time_calls(201, [&] {
           ij::State3D s;
           s.sigma = 1e-16;
@@ -93,8 +104,8 @@ int main(int argc, char **argv) {
   // random hostile sample: each (model, state, increment, tol) timed once
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> U(0.0, 1.0);
-  std::vector<double> t2, t3;
-  long ev2 = 0, ev3 = 0;
+  std::vector<double> t2, t2t, t3;
+  long ev2 = 0, ev2t = 0, ev3 = 0;
   for (int k = 0; k < samples; ++k) {
     ij::Model m;
     if (m.set(random_parameters(rng)) != ij::Status::ok) continue;
@@ -104,11 +115,18 @@ int main(int argc, char **argv) {
     ij::State s;
     s.sigma = sigma;
     s.tau = x * m.t * sigma;
+    ij::State st_start = s;
     ij::StepStats st;
     double t0 = now();
     ij::step(m, s, dg, du, tol, &st, ij::host_evaluations(m));
     t2.push_back(1e6 * (now() - t0));
     ev2 = std::max(ev2, st.evaluations);
+    ij::Matrix2 D;
+    ij::StepStats stt;
+    t0 = now();
+    ij::step_tangent(m, st_start, dg, du, tol, D, &stt, ij::host_evaluations(m));
+    t2t.push_back(1e6 * (now() - t0));
+    ev2t = std::max(ev2t, stt.evaluations);
     ij::State3D s3;
     s3.sigma = sigma;
     s3.tau1 = 0.6 * x * m.t * sigma;
@@ -119,12 +137,13 @@ int main(int argc, char **argv) {
     t3.push_back(1e6 * (now() - t0));
     ev3 = std::max(ev3, st3.evaluations);
   }
-  std::sort(t2.begin(), t2.end());
-  std::sort(t3.begin(), t3.end());
+  for (auto *t : {&t2, &t2t, &t3}) std::sort(t->begin(), t->end());
   char name[160];
   std::snprintf(name, sizeof name, "random hostile 2D step (%zu models, sigma 1e-17..1e4, |d| 1e-7..10, tol 1e-12..1e-2)",
                 t2.size());
   print(name, {t2[t2.size() / 2], t2.back(), ev2}, ref.median_us);
+  std::snprintf(name, sizeof name, "the same through the tangent (step_tangent)");
+  print(name, {t2t[t2t.size() / 2], t2t.back(), ev2t}, ref.median_us);
   std::snprintf(name, sizeof name, "random hostile 3D step (%zu models, as above)", t3.size());
   print(name, {t3[t3.size() / 2], t3.back(), ev3}, ref.median_us);
   return 0;
