@@ -221,6 +221,9 @@ def cmd_validate(a) -> int:
     print()
     print("validation, normalised RMS per leg and quantity (no fitting):")
     print("\n".join(validation.comparison_text(s, markdown_table=False)))
+    if s.get("reversal"):
+        print("\nshear reversal figures, the data beside each model (no fitting):")
+        print("\n".join(validation.reversal_text(s, markdown_table=False)))
     print(f"written: {out / 'validation.md'}, validation.json, calibration.json, {len(s['figures'])} figures")
     return 0 if s["converged"] else 1
 

@@ -19,8 +19,8 @@ MIN_POINTS = 3
 MONOTONIC_JITTER = 1e-3     # tolerated step back of the control variable, x its span
 MAX_SIGMA_MPA = 200.0       # no direct-shear test on a gouge carries 200 MPa: a file above it is in kPa or Pa
 CHECK_PREFIXES = ("ratecheck",)
-#: legs whose control goes back (shear reversal, `dem run`'s reversal_* files): validation
-#: data for a reversal the relation's readers do not model; one leg per file stays the rule
+#: legs whose gamma goes back (shear reversal, `dem run`'s reversal_* files): validation
+#: legs, never fitted; read with their stretches (load_path(..., reversal=True))
 REVERSAL_PREFIX = "reversal"
 
 
@@ -83,10 +83,19 @@ class PathData:
     #: the seeds' scatter about this leg (an ensemble's mean leg, or set by
     #: `validate --spread-with`); None for a single sample
     spread: SeedSpread | None = None
+    #: a reversal leg's turning points: the rows where its control changes
+    #: direction (each ends one stretch and starts the next); () for a monotonic leg
+    turns: tuple = ()
 
     @property
     def control(self) -> np.ndarray:
         return self.u if self.kind == "CTD" else self.gamma
+
+    @property
+    def distance(self) -> np.ndarray:
+        """The control's distance travelled from the first row (mm), per row:
+        on a reversal leg it grows on every stretch, where the control goes back."""
+        return np.concatenate(([0.0], np.cumsum(np.abs(np.diff(self.control)))))
 
     @property
     def outputs(self) -> tuple:
@@ -99,7 +108,11 @@ class PathData:
 
     def subsample(self, max_points: int | None) -> "PathData":
         """At most max_points rows, evenly spread in the control variable
-        (first and last row kept); consecutive repeats of the control dropped."""
+        (first and last row kept); consecutive repeats of the control dropped.
+        A reversal leg's rows are spread evenly in the distance travelled,
+        its turning rows kept."""
+        if self.turns:
+            return self._subsample_reversal(max_points)
         c = self.control
         keep = np.ones(len(c), bool)
         keep[1:] = np.diff(c) != 0
@@ -113,9 +126,26 @@ class PathData:
             pos = np.clip(pos, 0, len(idx) - 1)
             sel = np.unique(np.concatenate(([0], order[pos], [len(idx) - 1])))
             idx = idx[sel]
+        return self._take(idx)
+
+    def _subsample_reversal(self, max_points: int | None) -> "PathData":
+        s = self.distance
+        keep = np.ones(len(s), bool)
+        keep[1:] = np.diff(s) != 0
+        keep[list(self.turns)] = True
+        idx = np.flatnonzero(keep)
+        if max_points and len(idx) > max_points:
+            pos = np.clip(np.searchsorted(s[idx], np.linspace(0.0, s[-1], max_points)), 0, len(idx) - 1)
+            idx = np.unique(np.concatenate(([0], idx[pos], self.turns, [len(s) - 1]))).astype(int)
+        return self._take(idx)
+
+    def _take(self, idx) -> "PathData":
+        """The rows idx (increasing) of this leg, its turning rows renumbered."""
+        where = {int(r): k for k, r in enumerate(idx)}
         return PathData(self.name, self.kind, self.gamma[idx], self.u[idx], self.tau[idx],
                         self.sigma[idx], self.stiffness, self.info, self.parent, self.weight,
-                        None if self.spread is None else self.spread.take(idx))
+                        None if self.spread is None else self.spread.take(idx),
+                        tuple(where[t] for t in self.turns))
 
 
 def _as_arrays(src, name: str) -> dict:
@@ -154,13 +184,16 @@ def normalized_rms(path: PathData, pred: dict) -> dict:
     return out
 
 
-def load_path(src, kind: str, name: str | None = None, stiffness: float | None = None,
-              info: dict | None = None) -> PathData:
+def load_path(src, kind: str, name: str | None = None, stiffness: float | None = None,  # noqa: PLR0913
+              info: dict | None = None, reversal: bool = False) -> PathData:
     """A path from a CSV file (contract layout), a dict of arrays (keys
     gamma, u, tau, sigma or the CSV headers), an (n, 4) array, a PathResult or
     a PathData; checked: all columns present, same length, finite, at least
     MIN_POINTS rows, control variable (u for CTD, gamma otherwise) monotonic
-    and moving. Errors are ValueError naming the file (or `name`)."""
+    and moving. With `reversal` (a shear reversal leg) the control may turn
+    back: its stretches are found and each is checked monotonic instead
+    (`reversal_stretches`), the turning rows kept in `turns`. Errors are
+    ValueError naming the file (or `name`)."""
     kind = str(kind).upper()
     if kind not in KINDS:
         raise ValueError(f"path kind must be one of {', '.join(KINDS)}, got {kind!r}")
@@ -172,7 +205,10 @@ def load_path(src, kind: str, name: str | None = None, stiffness: float | None =
         stiffness = src.stiffness
     p = PathData(name, kind, d["gamma"], d["u"], d["tau"], d["sigma"], float(stiffness or 0.0), dict(info or {}),
                  weight=float((info or {}).get("weight", getattr(src, "weight", 1.0))))
-    _monotonic_control(p)
+    if reversal:
+        reversal_stretches(p)
+    else:
+        _monotonic_control(p)
     if kind == "CNS" and not (p.stiffness >= 0.0 and math.isfinite(p.stiffness)):
         raise ValueError(f"{name}: CNS needs a normal stiffness K >= 0, got {p.stiffness}")
     _check_normal_sign(p)
@@ -207,30 +243,89 @@ def _monotonic_control(p: PathData) -> None:
     """The control variable (u for CTD, gamma otherwise) moves one way: a
     jitter within MONOTONIC_JITTER of its span is smoothed out in p, a larger
     step back refused."""
-    name, kind = p.name, p.kind
-    c = p.control
-    cname = "u" if kind == "CTD" else "gamma"
-    dc = np.diff(c)
-    span = abs(c[-1] - c[0])
-    if span == 0.0:
-        raise ValueError(f"{name}: the control variable {cname} of a {kind} path does not move "
-                         f"(first = last = {c[0]:g})")
-    sgn = math.copysign(1.0, c[-1] - c[0])
-    # measured control variables may jitter; a step back of less than
-    # MONOTONIC_JITTER x span below the running extreme is smoothed out (the
-    # control is replaced by its running max/min), anything larger is an error
-    env = sgn * np.maximum.accumulate(sgn * c)
-    back = np.flatnonzero(env - c > MONOTONIC_JITTER * span) if sgn > 0 else np.flatnonzero(c - env > MONOTONIC_JITTER * span)
+    cname = "u" if p.kind == "CTD" else "gamma"
+    if p.control[-1] == p.control[0]:
+        raise ValueError(f"{p.name}: the control variable {cname} of a {p.kind} path does not move "
+                         f"(first = last = {p.control[0]:g})")
+    smooth = _monotone(p.control, 0, len(p.control) - 1, lambda i: (
+        f"{p.name}: control variable {cname} of a {p.kind} path is not monotonic: {p.control[i]:g} -> "
+        f"{p.control[i + 1]:g} at data rows {i + 1}-{i + 2} (one leg per file: split loading and unloading)"))
+    if p.kind == "CTD":
+        p.u = smooth
+    else:
+        p.gamma = smooth
+
+
+def _monotone(c: np.ndarray, first: int, last: int, message) -> np.ndarray:
+    """c[first:last + 1] as it moves one way (from its first to its last
+    value): a step back of less than MONOTONIC_JITTER x that span below the
+    running extreme is smoothed out (the running max/min replaces it), a
+    larger one is a ValueError(message(i)), i the row (of c) before the step.
+    Returns c with that stretch smoothed."""
+    seg = c[first:last + 1]
+    sgn = math.copysign(1.0, seg[-1] - seg[0])
+    env = sgn * np.maximum.accumulate(sgn * seg)
+    back = np.flatnonzero(sgn * (env - seg) > MONOTONIC_JITTER * abs(seg[-1] - seg[0]))
     if back.size:
-        i = max(int(back[0]) - 1, 0)
-        raise ValueError(f"{name}: control variable {cname} of a {kind} path is not monotonic: "
-                         f"{c[i]:g} -> {c[i + 1]:g} at data rows {i + 1}-{i + 2} (one leg per file: "
-                         f"split loading and unloading)")
-    if np.any(sgn * dc < 0):
-        if kind == "CTD":
-            p.u = env
-        else:
-            p.gamma = env
+        raise ValueError(message(first + max(int(back[0]) - 1, 0)))
+    out = c.copy()
+    out[first:last + 1] = env
+    return out
+
+
+def reversal_stretches(p: PathData) -> None:
+    """A shear reversal leg's stretches: p.turns set to the rows where gamma
+    changes direction, each stretch's gamma checked monotonic, its jitter
+    smoothed out as on a monotonic leg.
+
+    A turn is where gamma goes back from its running extreme by more than
+    kinds.TURN_BACK x the leg's range of gamma (`kinds.split_legs`, the lab
+    import's rule); within a stretch, a step back of up to MONOTONIC_JITTER
+    x the stretch's span is jitter. Anything between (gamma going back and
+    forth inside a stretch, a turn and a turn again within fewer than
+    kinds.MIN_LEG_ROWS rows) is refused: it is neither noise nor a reversal.
+
+    Parameters
+    ----------
+    p : PathData
+        The leg as read (modified in place).
+
+    Raises
+    ------
+    ValueError
+        Naming the leg and the data rows where gamma goes back inside a
+        stretch; or a leg whose gamma never turns back.
+
+    Examples
+    --------
+    >>> g = np.array([0.0, 1.0, 2.0, 1.5, 1.0, 2.0, 3.0])
+    >>> p = PathData("rev", "CND", g, 0 * g, 0 * g, 5.0 + 0 * g)
+    >>> reversal_stretches(p)
+    >>> p.turns
+    (2, 4)
+    """
+    from .kinds import TURN_BACK, split_legs
+
+    c = p.control
+    cname = "u" if p.kind == "CTD" else "gamma"
+    pieces = split_legs(c)
+    if len(pieces) < 2:
+        raise ValueError(f"{p.name}: {cname}: a shear reversal leg (reversal_*) whose {cname} never turns back "
+                         f"by more than {TURN_BACK:g} x its range ({np.ptp(c):g} mm)")
+    for k, sl in enumerate(pieces):
+        a, b = sl.start, sl.stop - 1
+
+        def message(i, k=k, a=a, b=b, c=c):
+            return (f"{p.name}: {cname} goes back inside stretch {k + 1} ({cname} {c[a]:g} -> {c[b]:g} mm, data "
+                    f"rows {a + 1}-{b + 1}): {c[i]:g} -> {c[i + 1]:g} at data rows {i + 1}-{i + 2}, more than "
+                    f"jitter ({MONOTONIC_JITTER:g} x the stretch), less than a turn ({TURN_BACK:g} x the "
+                    "leg's range) or turning twice within a few rows")
+        c = _monotone(c, a, b, message)
+    if p.kind == "CTD":
+        p.u = c
+    else:
+        p.gamma = c
+    p.turns = tuple(sl.stop - 1 for sl in pieces[:-1])
 
 
 def _check_normal_sign(p: PathData) -> None:
@@ -355,12 +450,14 @@ def _stiffness(info: dict) -> float:
     return float(info.get("K", info.get("K_MPa_per_mm", 0.0)))
 
 
-def load_dataset(data_dir, include_checks: bool = False, notes: list | None = None) -> list:
+def load_dataset(data_dir, include_checks: bool = False, notes: list | None = None,
+                 reversal: bool = False) -> list:
     """The legs of a data folder as PathData: kinds and figures from
     index.json (see read_index) or, without one, from the file names (ctd_*,
     cnd_*, cnl_*, cns_*). Files named ratecheck* (rate-convergence repeats)
-    are not used unless include_checks, reversal* (shear reversals) never;
-    each CSV file not used is named in
+    are not used unless include_checks, reversal* (shear reversals, listed in
+    index.json) unless `reversal` (then read with their stretches, `turns`:
+    validation legs, never fitted); each CSV file not used is named in
     `notes` (if given) with the reason. Raises Refusal / ValueError naming
     the file for a bad folder, entry or leg."""
     data_dir = Path(data_dir)
@@ -376,14 +473,15 @@ def load_dataset(data_dir, include_checks: bool = False, notes: list | None = No
         for e in read_index(index):
             f = data_dir / e["file"]
             listed.add(f.resolve())
-            if f.name.startswith(REVERSAL_PREFIX):
+            rev = f.name.startswith(REVERSAL_PREFIX)
+            if rev and not reversal:
                 notes.append(f"{f}: not used: a shear reversal (gamma goes back within the leg), "
                              "not read as a monotonic leg")
                 continue
             if not include_checks and f.name.startswith(CHECK_PREFIXES):
                 notes.append(f"{f}: not used: a rate-convergence check (the same path at another rate)")
                 continue
-            paths.append(load_path(f, e["kind"], name=str(f), stiffness=_stiffness(e), info=e))
+            paths.append(load_path(f, e["kind"], name=str(f), stiffness=_stiffness(e), info=e, reversal=rev))
         notes += [f"{f}: not used: not listed in {index}" for f in sorted(data_dir.glob("*.csv"))
                   if f.resolve() not in listed]
         link_history(paths, notes)

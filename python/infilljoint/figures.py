@@ -26,6 +26,7 @@ PANELS = {
     "CNS": (("gamma", "tau"), ("gamma", "sigma"), ("sigma", "tau")),
 }
 AXIS = {"gamma": "gamma, shear displacement (mm)", "u": "u, normal displacement (mm, > 0 closure)",
+        "distance": "gamma distance travelled (mm)",
         "tau": "tau, shear stress (MPa)", "sigma": "sigma, normal stress (MPa)"}
 TITLE = {"CND": "CND (constant normal displacement)", "CTD": "CTD (normal loading, shear displacement held)",
          "CNL": "CNL (constant normal load)", "CNS": "CNS (constant normal stiffness)"}
@@ -125,6 +126,80 @@ def _seed_band(ax, p, x: str, y: str, color) -> None:
         return
     lo, hi = p.spread.band[y]
     ax.fill_between(getattr(p, x), lo, hi, color=color, alpha=BAND_ALPHA, lw=0, zorder=0)
+
+
+def draw_reversal(entries: list, path, title: str) -> str | None:
+    """One figure of the shear reversal legs, one row of panels per leg: tau
+    and the leg's normal quantity (u for CNL, sigma for CND and CNS) against
+    the gamma distance travelled, with the seed band behind the data, and
+    tau against gamma (the loop).
+
+    Parameters
+    ----------
+    entries : list of dict
+        Each ``{"data": PathData (a reversal leg, its ``turns``), "label":
+        str, "preds": {model: dict of arrays on the leg's rows, or None}}``;
+        model names are keys of STYLE.
+    path : Path
+        The PNG written.
+    title : str
+        Above the panels.
+
+    Returns
+    -------
+    str or None
+        The file written; None (nothing written) without entries.
+
+    Examples
+    --------
+    >>> draw_reversal([{"data": leg, "label": "reversal_cnl", "preds": {}}], "rev.png", "t")  # doctest: +SKIP
+    'rev.png'
+    """
+    if not entries:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    fig, axes = plt.subplots(len(entries), 3, figsize=(15.6, 3.6 * len(entries)), squeeze=False)
+    colors = leg_colors(len(entries))
+    models = []
+    for row, e, c in zip(axes, entries, colors):
+        ps = e["data"]
+        q = "u" if ps.kind == "CNL" else "sigma"
+        s = ps.distance
+        for ax, (x, y) in zip(row, (("distance", "tau"), ("distance", q), ("gamma", "tau"))):
+            xs = s if x == "distance" else ps.gamma
+            if x == "distance" and ps.spread is not None and y in ps.spread.band:
+                lo, hi = ps.spread.band[y]
+                ax.fill_between(xs, lo, hi, color=c, alpha=BAND_ALPHA, lw=0, zorder=0)
+            ax.plot(xs, getattr(ps, y), STYLE["data"], color=c, lw=1.3)
+            for m, pr in e.get("preds", {}).items():
+                if pr is None:
+                    continue
+                if m not in models:
+                    models.append(m)
+                ax.plot(xs if x == "distance" else pr["gamma"], pr[y], STYLE[m], color=c,
+                        lw=1.8 if m == "fitted relation" else 1.0)
+            for t in ps.turns if x == "distance" else ():
+                ax.axvline(s[t], color="0.6", lw=0.6, ls=":")
+            ax.set(xlabel=AXIS[x], ylabel=AXIS[y])
+        row[0].set_title(e["label"], fontsize=8, loc="left")
+    handles = [Line2D([], [], color="k", ls=STYLE[m], lw=1.3) for m in ["data"] + models]
+    bands = sorted({e["data"].spread.label for e in entries if e["data"].spread is not None})
+    handles += [Patch(color="k", alpha=BAND_ALPHA, lw=0) for _ in bands]
+    axes[0][0].legend(handles, ["data"] + models + [f"seed band: {b}" for b in bands], fontsize=7, loc="best",
+                      title="line style (dotted verticals: the turns)")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.3 / (3.6 * len(entries))))
+    path = Path(path)
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    return str(path)
 
 
 def leg_colors(n: int) -> list:

@@ -12,7 +12,10 @@ from .paths import CND, CNL, CNS, CTD
 TAU0_NOISE = 0.01           # |tau0| below this x max sigma of the path is taken as 0
 
 
-def _leg(kind: str, target: float, K: float):
+def leg_for(kind: str, target: float, K: float):
+    """The path leg of a measured leg's kind (CTD, CND, CNL, CNS with its
+    stiffness K in MPa/mm) to a total target (u for CTD, gamma otherwise;
+    below the current value it runs backwards)."""
     if kind == "CTD":
         return CTD(u=target)
     if kind == "CND":
@@ -62,7 +65,7 @@ def history_state(path: PathData, p, tol: float = 1e-6) -> tuple:
     hit = _history_cache.get(key, (None,))[0]
     if hit is None:
         st = start_state(parent, p, tol)
-        _g, _u, _t, _s, fin, _st = _core.drive(p, [_leg(parent.kind, cut, parent.stiffness)._leg()],
+        _g, _u, _t, _s, fin, _st = _core.drive(p, [leg_for(parent.kind, cut, parent.stiffness)._leg()],
                                                _joint(p, st), tol, 1)
         hit = (float(fin.opening), float(fin.slide))
         if len(_history_cache) >= HISTORY_CACHE_SIZE:
@@ -78,7 +81,7 @@ def replay(p, path: PathData, tol: float = 1e-6) -> dict:
     (see start_state); the extensions of p, if on, act in the compiled
     relation."""
     targets = path.control[1:]
-    legs = [_leg(path.kind, float(t), path.stiffness)._leg() for t in targets]
+    legs = [leg_for(path.kind, float(t), path.stiffness)._leg() for t in targets]
     g, u, t, sg, _fin, _st = _core.drive(p, legs, _joint(p, start_state(path, p, tol)), tol, 1)
     return {"gamma": g, "u": u, "tau": t, "sigma": sg}
 

@@ -22,7 +22,9 @@ its metadata.json lists the seeds.
   x_k - mean_others = N / (N - 1) (x_k - mean)). Of two single-sample folders
   (``validate A --spread-with B``) it is `dem check A --against B`'s
   measure: B's leg against A's, over A's range (for two samples the same
-  from either side but for the range).
+  from either side but for the range). A shear reversal leg (gamma goes
+  back) is compared in the same measure on the gamma distance travelled,
+  and an ensemble grids it on that distance too.
 """
 from __future__ import annotations
 
@@ -32,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .data import PathData, SeedSpread, load_dataset
+from .data import PathData, SeedSpread, load_dataset, normalized_rms
 from .outputs import Refusal
 
 #: a row's spread weight is 1 / max(std, SPREAD_FLOOR x the leg's RMS std): a row
@@ -144,20 +146,32 @@ def _two_samples(val: list, data_dir, other) -> dict:
     by_leg = {}
     for r in rows:
         by_leg.setdefault(r["leg"], {})[r["quantity"]] = r["nrms"]
-    theirs = {Path(b.name).name: b for b in load_dataset(other)}
+    theirs = {Path(b.name).name: b for b in load_dataset(other, reversal=True)}
     legs = {}
     for p in val:
         name = Path(p.name).name
         legs[name] = {q: by_leg.get(Path(name).stem, {}).get(q) for q in p.outputs}
         b = theirs.get(name)
-        if b is not None and b.kind == p.kind:
-            on, inside = scatter.on_rows(p, b)
+        if b is not None and b.kind == p.kind and bool(b.turns) == bool(p.turns):
+            on, inside = (_on_distance if p.turns else scatter.on_rows)(p, b)
+            if p.turns and inside.sum() >= 3:   # dem check leaves reversal legs out: measured here alike
+                sub = PathData(p.name, p.kind, *(getattr(p, k)[inside] for k in ("gamma", "u", "tau", "sigma")))
+                legs[name] = normalized_rms(sub, {q: v[inside] for q, v in on.items()})
             band = {}
             for q, v in on.items():
                 a = getattr(p, q)
                 band[q] = (np.where(inside, np.minimum(a, v), np.nan), np.where(inside, np.maximum(a, v), np.nan))
             p.spread = SeedSpread(None, band, f"between the two samples ({Path(other).name})")
     return legs
+
+
+def _on_distance(a: PathData, b: PathData) -> tuple:
+    """B's reversal leg read at A's rows on the gamma distance travelled from
+    each leg's start (as scatter.on_rows reads a monotonic leg on its
+    control): ({quantity: values}, mask of A's rows within B's distance)."""
+    sa, sb = a.distance, b.distance
+    return ({q: np.interp(sa, sb, getattr(b, q)) for q in ("gamma", "u", "tau", "sigma")},
+            sa <= float(sb[-1]))
 
 
 def validation_spread(val: list, data_dir, spread_with=None) -> dict:

@@ -11,15 +11,23 @@ import numpy as np
 from . import _core
 from .outputs import atomic_output
 from .paths import CND, CNL, CNS, CTD, drive, write_path
+from .replay import leg_for
 
 
-def synthetic_dataset(out, p=None, *, noise=0.01, seed=0, points=60, gamma_end=5.0) -> Path:
+#: the deck's shear reversal, x gamma_end / 5 mm: forward, back, forward to these gammas
+REVERSAL_GAMMAS = (2.0, 1.0, 3.0)
+
+
+def synthetic_dataset(out, p=None, *, noise=0.01, seed=0, points=60, gamma_end=5.0,  # noqa: PLR0913
+                      reversal=False) -> Path:
     """Writes a data folder in the DEM deck's layout (CSV legs + index.json)
     from the relation itself with parameters p (default: Table 2 perturbed)
     plus Gaussian noise of `noise` x the range of tau and sigma (and u) on
     each leg (first rows exact). Same paths as issue 4 asks of the deck.
     p may carry the extensions (the data are then those of the extended
-    relation)."""
+    relation). With `reversal`, also the deck's shear reversal legs from
+    5 MPa (CND, CNL, CNS at K = 10 MPa/mm, through REVERSAL_GAMMAS x
+    gamma_end / 5 mm; reversal_*.csv, `points` rows per stretch)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     if p is None:
@@ -84,6 +92,11 @@ def synthetic_dataset(out, p=None, *, noise=0.01, seed=0, points=60, gamma_end=5
         history="CND from 5 MPa to gamma 1 mm", before=cut)
     put("ctd_after_cnd5_g1_ctd15_unload.csv", "CTD", b, float(b["sigma"][0]),
         history="CND from 5 MPa to gamma 1 mm, CTD to 15 MPa", before=cut + ["ctd_after_cnd5_g1_ctd15_load"])
+    reversals = (("CND", "cnd_5MPa", 0.0), ("CNL", "cnl_5MPa", 0.0), ("CNS", "cns_5MPa_K10", 10.0))
+    for kind, tag, K in reversals if reversal else ():
+        parts = run([leg_for(kind, g * gamma_end / 5.0, K) for g in REVERSAL_GAMMAS], j5)
+        d = {k: np.concatenate([parts[0][k]] + [r[k][1:] for r in parts[1:]]) for k in parts[0]}   # one file
+        put(f"reversal_{tag}.csv", kind, d, 5.0, K=K, history="virgin CTD to 5 MPa", before=hist5)
     with atomic_output(out / "index.json") as tmp:
         tmp.write_text(json.dumps({"source": "synthetic: the relation itself plus noise", "parameters": p.to_dict(),
                                    "noise": noise, "seed": seed, "files": index}, indent=2))

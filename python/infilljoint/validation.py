@@ -13,7 +13,10 @@
 4. compares the data with the paper's DEM (virgin CTD sigma at u = 0.07,
    0.21, 0.35, 0.58 mm; macroscopic friction angle; contractant-dilatant
    transition angle; initial CND slopes; no peak under CNL),
-5. draws Figs. 14-17 in the paper's style (data solid, relation dotted).
+5. draws Figs. 14-17 in the paper's style (data solid, relation dotted),
+6. predicts the shear reversal legs (reversal_*, never fitted) like the
+   other validation legs, and measures on each the reversal figures of the
+   data and of every model (infilljoint.reversal), drawn in Fig. 18.
 
 Loading the folder is infilljoint.data, the features compared with the
 paper infilljoint.features, synthetic folders infilljoint.synthetic.
@@ -28,9 +31,10 @@ from pathlib import Path
 import numpy as np
 
 from . import features as F
+from . import reversal as R
 from .calibration import EXTENSIONS, TABLE2, CalibrationResult, calibrate
 from .coulomb import CoulombSlip, fit_coulomb, replay_coulomb
-from .data import PathData, load_dataset, normalized_rms, sigma0_of
+from .data import REVERSAL_PREFIX, PathData, load_dataset, load_path, normalized_rms, sigma0_of
 from .dataset import Dataset
 from .outputs import Refusal, atomic_output, staged
 from .replay import replay
@@ -38,7 +42,7 @@ from .spread import validation_spread
 
 GOAL_RMS = 0.10
 FIGURES = ("fig14_cnd_calibration.png", "fig15_ctd_calibration.png", "fig16_cnl_validation.png",
-           "fig17_cns_validation.png")
+           "fig17_cns_validation.png", "fig18_reversal_validation.png")
 
 
 def output_files(out, figures: bool = True) -> list:
@@ -96,6 +100,111 @@ def predict(parameters, paths, tol=1e-6, max_points=400) -> dict:
     return out
 
 
+# ------------------------------------------------------- shear reversal
+
+def reversal_figures(rev: list, monotonic: list, models: dict, data_dir, spread_with=None,  # noqa: PLR0913
+                     tol: float = 1e-6) -> dict:
+    """The reversal figures (reversal.measure) of each reversal leg: of the
+    data and of each model's prediction along it (predict's), each read
+    against the monotonic leg of the same start and control (the leg's name
+    without ``reversal_``: the data's leg, or the model's prediction of it);
+    with the data's seed std of each figure when the seeds are at hand (an
+    ensemble folder's seedS/ folders, or `spread_with`'s leg).
+
+    Parameters
+    ----------
+    rev : list of PathData
+        The reversal legs (their ``turns``).
+    monotonic : list of PathData
+        The folder's other legs.
+    models : dict
+        Column -> (parameters or CoulombSlip, predict's output on the legs).
+    data_dir : Path
+        The folder validated.
+    spread_with : Path, optional
+        A second sample's folder.
+    tol : float
+        The relation's integration tolerance.
+
+    Returns
+    -------
+    dict
+        Leg file name -> {"kind", "monotonic" (file name or None),
+        "figures": {"data" or a model: figures or None}, "seed_std",
+        "spread_source"}.
+
+    Examples
+    --------
+    >>> reversal_figures(rev, legs, {"paper": (fit.parameters, pred)}, "ens")   # doctest: +SKIP
+    """
+    by_stem = {Path(p.name).stem: p for p in monotonic}
+    out = {}
+    for p in rev:
+        stem = Path(p.name).stem
+        twin = by_stem.get(stem[len(REVERSAL_PREFIX) + 1:])
+        figs = {"data": R.measure(p, monotonic=twin)}
+        for k, (m, pred) in models.items():
+            e = pred[p.name]
+            tw = predict(m, [twin], tol=tol)[twin.name]["pred"] if twin is not None else None
+            figs[k] = None if e["pred"] is None else R.measure(e["pred"], p.kind, e["data"].turns, tw)
+        std, source = _reversal_seed_std(p, twin, data_dir, spread_with)
+        out[Path(p.name).name] = {"kind": p.kind, "monotonic": None if twin is None else Path(twin.name).name,
+                                  "figures": figs, "seed_std": std, "spread_source": source}
+    return out
+
+
+def _reversal_seed_std(p: PathData, twin, data_dir, spread_with) -> tuple:
+    """(seed std of each figure, how it was measured), or (None, None): the
+    seeds of an ensemble folder (its metadata's seeds, their seedS/ folders)
+    or the two samples data_dir and spread_with."""
+    from .spread import _seed_count
+
+    d, name = Path(data_dir), Path(p.name).name
+    if spread_with is not None:
+        folders, source = [Path(spread_with)], f"the two samples {d} and {spread_with}"
+        figs = [R.measure(p, monotonic=twin)]
+    elif _seed_count(d):
+        seeds = json.loads((d / "metadata.json").read_text())["seeds"]
+        folders, source, figs = [d / f"seed{s}" for s in seeds], f"the {len(seeds)} seeds' own legs", []
+    else:
+        return None, None
+    for f in folders:
+        if not (f / name).is_file():
+            return None, None
+        leg = load_path(f / name, p.kind, stiffness=p.stiffness, reversal=True)
+        tf = f / f"{name[len(REVERSAL_PREFIX) + 1:]}"
+        tw = load_path(tf, p.kind, stiffness=p.stiffness) if twin is not None and tf.is_file() else None
+        figs.append(R.measure(leg, monotonic=tw))
+    return R.seed_std(figs), source
+
+
+def reversal_text(summary: dict, markdown_table: bool = True) -> list:
+    """The reversal figures of each reversal leg (reversal_figures), the
+    data beside each model validated, as Markdown (or plain text) lines;
+    [] without reversal legs.
+
+    Parameters
+    ----------
+    summary : dict
+        run_validation's summary.
+    markdown_table : bool
+        Markdown tables, else aligned text.
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> print("\n".join(reversal_text(run_validation("ens", "out"))))   # doctest: +SKIP
+    """
+    if not summary.get("reversal"):
+        return []
+    cols = [("data", "data")] + [(k, k) for k, _ in MODELS if summary.get("validation_" + k)]
+    return [f"s: the gamma distance travelled from the turn; slopes: least-squares lines over {R.WINDOW:g} mm "
+            "(infilljoint.reversal)", ""] + R.table_lines(summary["reversal"], cols, markdown_table)
+
+
 # -------------------------------------------------------- DEM vs the paper
 
 def dem_vs_paper(paths: list, fit: CalibrationResult | None = None) -> dict:
@@ -150,11 +259,11 @@ def dem_vs_paper(paths: list, fit: CalibrationResult | None = None) -> dict:
 # ------------------------------------------------------------------ figures
 
 def _figures(fit, cal, val_pred, out: Path, tol, others=None) -> list:
-    """Figs. 14-17 for `fit` (calibration legs and the predictions
-    val_pred); others: {model: predictions} of further models (the
+    """Figs. 14-18 for `fit` (calibration legs and the predictions
+    val_pred; Fig. 18 the shear reversal legs); others: {model: predictions} of further models (the
     Coulomb-slip joint, the paper's relation), in their line styles
     (figures.STYLE). A figure without legs is not drawn."""
-    from .figures import draw_kind, leg_label
+    from .figures import draw_kind, draw_reversal, leg_label
 
     def rep(p):
         ps = p.subsample(300)
@@ -170,26 +279,22 @@ def _figures(fit, cal, val_pred, out: Path, tol, others=None) -> list:
             out_.append({"data": ps, "label": leg_label(p, note), "preds": {"fitted relation": pr}})
         return out_
 
-    def val_entries(kind):
-        out_ = []
-        for name, e in sorted(val_pred.items(), key=lambda kv: (kv[1]["sigma0"], kv[1]["K"])):
-            if e["kind"] != kind:
-                continue
-            rms = ", ".join(f"{q} {v:.3f}" for q, v in e["rms"].items())
-            preds = {"fitted relation": e["pred"]}
-            preds.update({m: po.get(name, {}).get("pred") for m, po in (others or {}).items()})
-            out_.append({"data": e["data"], "label": leg_label(e["data"], f"validation, RMS {rms}"),
-                         "preds": preds})
-        return out_
+    def val_entries(keep):
+        rms = {n: ", ".join(f"{q} {v:.3f}" for q, v in e["rms"].items()) for n, e in val_pred.items()}
+        return [dict(x, label=leg_label(x["data"], f"validation, RMS {rms[x['data'].name]}"))
+                for x in _val_entries_of(val_pred, others, keep)]
+
+    def of_kind(kind):
+        return val_entries(lambda e: e["kind"] == kind and not e["data"].turns)
 
     models = ", ".join(["fitted relation"] + list(others or {}))
     figs = [
         ("CND", cal_entries(cal["cnd"]), FIGURES[0], "CND calibration legs: data and the fitted relation"),
         ("CTD", cal_entries(cal["ctd"]), FIGURES[1], "CTD calibration legs: data and the fitted relation"),
-        ("CNL", cal_entries([p for p in cal["cnl"] if _is_primary_shear(p)], "calibration") + val_entries("CNL"),
+        ("CNL", cal_entries([p for p in cal["cnl"] if _is_primary_shear(p)], "calibration") + of_kind("CNL"),
          FIGURES[2],
          f"CNL shears, calibration and validation (no fitting): data and {models}"),
-        ("CNS", cal_entries(cal.get("cns", []), "calibration") + val_entries("CNS"), FIGURES[3],
+        ("CNS", cal_entries(cal.get("cns", []), "calibration") + of_kind("CNS"), FIGURES[3],
          f"CNS shears, validation (no fitting): data and {models}"),
     ]
     files = []
@@ -197,7 +302,20 @@ def _figures(fit, cal, val_pred, out: Path, tol, others=None) -> list:
         f = draw_kind(kind, entries, fit.parameters, out / name, title)
         if f:
             files.append(f)
-    return files
+    f = draw_reversal(val_entries(lambda e: bool(e["data"].turns)), out / FIGURES[4],
+                      f"Shear reversal legs, validation (no fitting): data and {models}")
+    return files + ([f] if f else [])
+
+
+def _val_entries_of(val_pred: dict, others, keep) -> list:
+    """Figure entries of the validation legs `keep` selects, sorted by sigma0 and K."""
+    out = []
+    for name, e in sorted(val_pred.items(), key=lambda kv: (kv[1]["sigma0"], kv[1]["K"])):
+        if keep(e):
+            preds = {"fitted relation": e["pred"]}
+            preds.update({m: po.get(name, {}).get("pred") for m, po in (others or {}).items()})
+            out.append({"data": e["data"], "preds": preds})
+    return out
 
 
 # ----------------------------------------------------------------- pipeline
@@ -351,6 +469,9 @@ def markdown(summary: dict) -> str:
         L.append(f"| {Path(k).name} | {kinds.get(k, '')} | " + " | ".join(_fmt(v, ".4f") for v in vals) + " |")
     L += ["", "## Validation: RMS error / range of the data, no fitting, per leg and quantity", ""]
     L += comparison_text(summary)
+    if summary.get("reversal"):
+        L += ["", "## Shear reversal: the figures of each reversal leg, the data beside each model", ""]
+        L += reversal_text(summary)
     L += ["", "## This data vs the paper's DEM", "", "| quantity | paper DEM | this data | calibrated relation |",
           "|---|---|---|---|"]
     for r in summary["dem_vs_paper"]["rows"]:
@@ -389,8 +510,11 @@ def run_validation(data_dir, out, *, cnl_calibration=None, extended=False,  # no
     Raises Refusal when no leg is left for validation."""
     t0 = time.time()
     out = Path(out)
-    paths = load_dataset(data_dir)
+    paths = load_dataset(data_dir, reversal=True)
+    rev = [p for p in paths if p.turns]        # shear reversals: validation legs, never fitted
+    paths = [p for p in paths if not p.turns]
     cal, val = split(paths, cnl_calibration)
+    val += rev
     if not val:
         raise Refusal(f"{data_dir}: no validation legs: every leg is a calibration leg (validation predicts CNL "
                       "shears at other sigma0 and CNS shears; see --cnl-calibration)")
@@ -432,6 +556,8 @@ def run_validation(data_dir, out, *, cnl_calibration=None, extended=False,  # no
                             "residuals_by_quantity": c_res},
                    validation_coulomb=table_c, validation_coulomb_worst=_worst(table_c))
     others = ({"paper's relation": pred} if extended else {}) | {"Coulomb-slip joint": pred_c}
+    models = {"paper": (fit.parameters, pred)} | ({"extended": (fit_x.parameters, pred_x)} if extended else {})
+    summary["reversal"] = reversal_figures(rev, paths, models | {"coulomb": (c, pred_c)}, data_dir, spread_with, tol)
     summary["comparison"] = comparison_table(summary)
     summary["dem_vs_paper"] = dem_vs_paper(paths, main_fit)
     summary["dem_vs_paper"]["scaling"] = _scaling_note(data_dir)
