@@ -298,6 +298,7 @@ def reversal_stretches(p: PathData) -> None:
 
     Examples
     --------
+    >>> from infilljoint.data import PathData, reversal_stretches
     >>> g = np.array([0.0, 1.0, 2.0, 1.5, 1.0, 2.0, 3.0])
     >>> p = PathData("rev", "CND", g, 0 * g, 0 * g, 5.0 + 0 * g)
     >>> reversal_stretches(p)

@@ -100,6 +100,7 @@ def measure(leg, kind: str | None = None, turns=None, monotonic=None, window: fl
     An elastic-perfectly-plastic joint (shear stiffness 10 MPa/mm, limit
     3 MPa at sigma 5 MPa) sheared 0 -> 2 -> 1 -> 3 mm:
 
+    >>> from infilljoint.reversal import measure
     >>> g = np.concatenate([np.linspace(0, 2, 201), np.linspace(2, 1, 101)[1:], np.linspace(1, 3, 201)[1:]])
     >>> tau = np.concatenate([np.minimum(10 * g[:201], 3), np.maximum(3 - 10 * (2 - g[201:300]), -3),
     ...                       np.minimum(-3 + 10 * (g[300:] - 1), 3)])
@@ -197,6 +198,7 @@ def seed_std(values: list) -> dict:
 
     Examples
     --------
+    >>> from infilljoint.reversal import seed_std
     >>> seed_std([{"k_unload": 4.0, "back_to_zero": None}, {"k_unload": 6.0, "back_to_zero": 0.3}])
     {'k_unload': 1.4142135623730951, 'back_to_zero': None}
     """
@@ -225,6 +227,7 @@ def table_lines(reversal: dict, columns: list, markdown_table: bool = True) -> l
 
     Examples
     --------
+    >>> from infilljoint.reversal import table_lines
     >>> figs = {"data": {"k_unload": 4.0}, "coulomb": {"k_unload": 10.0}}
     >>> for line in table_lines({"r.csv": {"kind": "CND", "monotonic": None, "figures": figs}},
     ...                         [("data", "data"), ("coulomb", "coulomb")], markdown_table=False):

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 import infilljoint as ij
-from infilljoint import _core, calibration, paths
+from infilljoint import _core, calibration, paths, reversal
 
-MODULES = (ij, _core, paths, calibration)
+MODULES = (ij, _core, paths, calibration, reversal)
 FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
 #: examples that need the installed package's lib/ folder (the C library, the
 #: CMake files), absent when the package is imported from the source tree
