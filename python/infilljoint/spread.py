@@ -108,9 +108,24 @@ def weighted(res: list, weights) -> list:
     return [r if w is None else r * w for r, w in zip(res, weights)]
 
 
-def _seed_count(data_dir) -> int | None:
-    """The number of seeds in an ensemble folder's mean (its metadata.json's
-    ``seeds``), None if data_dir is not an ensemble folder."""
+def ensemble_seeds(data_dir) -> list | None:
+    """The seeds in an ensemble folder's mean (its metadata.json's ``seeds``;
+    their runs are in its seedS/ folders), None if data_dir is not an
+    ensemble folder.
+
+    Parameters
+    ----------
+    data_dir : str or Path
+        A data folder, or a file in one.
+
+    Returns
+    -------
+    list or None
+
+    Examples
+    --------
+    >>> ensemble_seeds("data/dem")         # one sample     # doctest: +SKIP
+    """
     from .dem.ensemble import GENERATOR
 
     d = Path(data_dir)
@@ -121,7 +136,7 @@ def _seed_count(data_dir) -> int | None:
         return None
     if not isinstance(m, dict) or m.get("generator") != GENERATOR or not isinstance(m.get("seeds"), list):
         return None
-    return len(m["seeds"])
+    return m["seeds"]
 
 
 def _ensemble_nrms(p: PathData, n_seeds: int) -> dict:
@@ -209,7 +224,8 @@ def validation_spread(val: list, data_dir, spread_with=None) -> dict:
     {'tau': 0.0876, 'u': 0.235}
     """
     with_std = [p for p in val if p.spread is not None and p.spread.std is not None]
-    n = _seed_count(data_dir)
+    seeds = ensemble_seeds(data_dir)
+    n = None if seeds is None else len(seeds)
     if spread_with is not None:
         if with_std or n is not None:
             raise Refusal(f"--spread-with {spread_with}: {data_dir} is an ensemble folder (its seed spread is in "

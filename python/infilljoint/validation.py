@@ -157,14 +157,14 @@ def _reversal_seed_std(p: PathData, twin, data_dir, spread_with) -> tuple:
     """(seed std of each figure, how it was measured), or (None, None): the
     seeds of an ensemble folder (its metadata's seeds, their seedS/ folders)
     or the two samples data_dir and spread_with."""
-    from .spread import _seed_count
+    from .spread import ensemble_seeds
 
     d, name = Path(data_dir), Path(p.name).name
+    seeds = ensemble_seeds(d)
     if spread_with is not None:
         folders, source = [Path(spread_with)], f"the two samples {d} and {spread_with}"
         figs = [R.measure(p, monotonic=twin)]
-    elif _seed_count(d):
-        seeds = json.loads((d / "metadata.json").read_text())["seeds"]
+    elif seeds:
         folders, source, figs = [d / f"seed{s}" for s in seeds], f"the {len(seeds)} seeds' own legs", []
     else:
         return None, None
