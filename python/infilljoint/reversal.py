@@ -1,5 +1,7 @@
 """The figures of a shear reversal, measured the same way on any leg: the
-DEM's (a reversal_* leg, its seed mean) or a model's prediction along it.
+DEM's (a reversal_* leg, its seed mean) or a model's prediction along it
+(`measure`); `compare` gives them for the data and each model `validate`
+fits, with the data's seed std, and `table_lines` prints them.
 
 A reversal leg shears forward, back and forward again (the deck: gamma
 0 -> 2 -> 1 -> 3 mm); its turning rows split it into stretches
@@ -20,7 +22,8 @@ quantity (u for CNL, sigma for CND and CNS):
    the first turn's gamma minus tau at the first turn (0: it returns to
    where it left the monotonic curve), and with the monotonic leg of the
    same start and control, ``rejoin_tau`` / ``rejoin_<q>``: the mean of the
-   reload minus that leg over the reload beyond the first turn's gamma.
+   reload minus that leg over the reload beyond the first turn's gamma (q
+   as its change from each leg's first row).
 
 Each slope is a least-squares line through the leg linearly interpolated
 at WINDOW_POINTS points of the window, so that it reads a noisy DEM leg
@@ -31,8 +34,11 @@ starts backwards has tau's sign turned so that the figures read the same.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
+
+from .data import REVERSAL_PREFIX, PathData
 
 #: the window of the slopes at a turn and after tau crosses zero (mm of gamma travelled)
 WINDOW = 0.1
@@ -146,26 +152,30 @@ def measure(leg, kind: str | None = None, turns=None, monotonic=None, window: fl
                       float(np.interp(d0 * g_turn, d0 * re["gamma"][[j - 1, j]], re["tau"][[j - 1, j]])))
             out["reload_gap"] = tau_at - float(arrays["tau"][t1])
             if monotonic is not None:
-                out.update(_rejoin(re, past, monotonic, q, d0))
+                out.update(_rejoin(re, past, monotonic, q, d0, float(arrays[q][0])))
     return out
 
 
-def _rejoin(re: dict, past: np.ndarray, monotonic, q: str, d0: float) -> dict:
+def _rejoin(re: dict, past: np.ndarray, monotonic, q: str, d0: float, q0: float) -> dict:
     """rejoin_tau, rejoin_<q>: mean of the reload minus the monotonic leg over
     the reload's rows past the first turn's gamma (inside the monotonic leg's
-    range of gamma); None where none is."""
+    range of gamma); None where none is. tau as it is (a strength); q as its
+    change from each leg's own first row (q0 for the reversal leg), so that
+    a monotonic leg of another sample, or a model's prediction of it, which
+    starts from that leg's first row, is not off by the difference of the
+    starts."""
     m = {k: np.asarray(monotonic[k] if isinstance(monotonic, dict) else getattr(monotonic, k), float)
          for k in ("gamma", "tau", q)}
     g = d0 * m["gamma"]
     order = np.argsort(g, kind="stable")
     inside = past & (d0 * re["gamma"] <= g.max())
     out = {}
-    for k, sign in (("tau", d0), (q, 1.0)):
+    for k, sign, shift, mshift in (("tau", d0, 0.0, 0.0), (q, 1.0, q0, float(m[q][0]))):
         if not inside.any():
             out[f"rejoin_{k}"] = None
             continue
-        ref = sign * np.interp(d0 * re["gamma"][inside], g[order], m[k][order])
-        out[f"rejoin_{k}"] = float(np.mean(re[k][inside] - ref))
+        ref = sign * np.interp(d0 * re["gamma"][inside], g[order], m[k][order] - mshift)
+        out[f"rejoin_{k}"] = float(np.mean(re[k][inside] - shift - ref))
     return out
 
 
@@ -179,7 +189,7 @@ LABELS = {
     "k_reload": ("reload stiffness dtau/ds, first {w} mm", "MPa/mm"),
     "reload_gap": ("reload tau at the first turn's gamma - tau at the turn", "MPa"),
     "rejoin_tau": ("reload - monotonic leg, mean tau past the turn's gamma", "MPa"),
-    "rejoin_{q}": ("reload - monotonic leg, mean {q} past the turn's gamma", "{qu}"),
+    "rejoin_{q}": ("reload - monotonic leg, mean {q} - {q}0 past the turn's gamma", "{qu}"),
 }
 
 
@@ -263,3 +273,96 @@ def table_lines(reversal: dict, columns: list, markdown_table: bool = True) -> l
 
 def _cell(v) -> str:
     return "—" if v is None or not math.isfinite(v) else f"{v:.3f}"
+
+
+# ------------------------------------------------- validate's comparison
+
+def twin(p: PathData, legs: list) -> PathData | None:
+    """The monotonic leg of a reversal leg's start and control among `legs`:
+    the one named as the reversal leg without ``reversal_`` (cnl_sigma05 for
+    reversal_cnl_sigma05), None if there is none.
+
+    Examples
+    --------
+    >>> from infilljoint.data import PathData
+    >>> from infilljoint.reversal import twin
+    >>> g = np.linspace(0.0, 1.0, 3)
+    >>> legs = [PathData("d/cnl_sigma05.csv", "CNL", g, g, g, g)]
+    >>> twin(PathData("d/reversal_cnl_sigma05.csv", "CNL", g, g, g, g), legs).name
+    'd/cnl_sigma05.csv'
+    """
+    stem = Path(p.name).stem
+    return next((q for q in legs if Path(q.name).stem == stem[len(REVERSAL_PREFIX) + 1:]), None)
+
+
+def compare(rev: list, monotonic: list, preds: dict, data_dir, spread_with=None) -> dict:
+    """The reversal figures (`measure`) of each reversal leg: of the data
+    and of each model's prediction along it, each read against the
+    monotonic leg of the same start and control (`twin`: the data's leg, or
+    the model's prediction of it); with the data's seed std of each figure
+    when the seeds are at hand (an ensemble folder's seedS/ folders, or
+    `spread_with`'s leg).
+
+    Parameters
+    ----------
+    rev : list of PathData
+        The reversal legs (their ``turns``).
+    monotonic : list of PathData
+        The folder's other legs.
+    preds : dict
+        Column (a model) -> validation.predict's output on the reversal legs
+        and on their twins.
+    data_dir : Path
+        The folder validated.
+    spread_with : Path, optional
+        A second sample's folder.
+
+    Returns
+    -------
+    dict
+        Leg file name -> {"kind", "monotonic" (file name or None),
+        "figures": {"data" or a model: figures or None}, "seed_std",
+        "spread_source"}.
+
+    Examples
+    --------
+    >>> compare(rev, legs, {"paper": predict(fit.parameters, rev + twins)}, "ens")   # doctest: +SKIP
+    """
+    out = {}
+    for p in rev:
+        tw = twin(p, monotonic)
+        figs = {"data": measure(p, monotonic=tw)}
+        for k, pred in preds.items():
+            e = pred[p.name]
+            mono = pred[tw.name]["pred"] if tw is not None else None
+            figs[k] = None if e["pred"] is None else measure(e["pred"], p.kind, e["data"].turns, mono)
+        std, source = _figures_seed_std(p, tw, data_dir, spread_with)
+        out[Path(p.name).name] = {"kind": p.kind, "monotonic": None if tw is None else Path(tw.name).name,
+                                  "figures": figs, "seed_std": std, "spread_source": source}
+    return out
+
+
+def _figures_seed_std(p: PathData, twin, data_dir, spread_with) -> tuple:
+    """(seed std of each figure, how it was measured), or (None, None): the
+    seeds of an ensemble folder (its metadata's seeds, their seedS/ folders)
+    or the two samples data_dir and spread_with."""
+    from .data import load_path
+    from .spread import ensemble_seeds
+
+    d, name = Path(data_dir), Path(p.name).name
+    seeds = ensemble_seeds(d)
+    if spread_with is not None:
+        folders, source = [Path(spread_with)], f"the two samples {d} and {spread_with}"
+        figs = [measure(p, monotonic=twin)]
+    elif seeds:
+        folders, source, figs = [d / f"seed{s}" for s in seeds], f"the {len(seeds)} seeds' own legs", []
+    else:
+        return None, None
+    for f in folders:
+        if not (f / name).is_file():
+            return None, None
+        leg = load_path(f / name, p.kind, stiffness=p.stiffness, reversal=True)
+        tf = f / f"{name[len(REVERSAL_PREFIX) + 1:]}"
+        tw = load_path(tf, p.kind, stiffness=p.stiffness) if twin is not None and tf.is_file() else None
+        figs.append(measure(leg, monotonic=tw))
+    return seed_std(figs), source

@@ -34,7 +34,7 @@ from . import features as F
 from . import reversal as R
 from .calibration import EXTENSIONS, TABLE2, CalibrationResult, calibrate
 from .coulomb import CoulombSlip, fit_coulomb, replay_coulomb
-from .data import REVERSAL_PREFIX, PathData, load_dataset, load_path, normalized_rms, sigma0_of
+from .data import PathData, load_dataset, normalized_rms, sigma0_of
 from .dataset import Dataset
 from .outputs import Refusal, atomic_output, staged
 from .replay import replay
@@ -102,84 +102,8 @@ def predict(parameters, paths, tol=1e-6, max_points=400) -> dict:
 
 # ------------------------------------------------------- shear reversal
 
-def reversal_figures(rev: list, monotonic: list, models: dict, data_dir, spread_with=None,  # noqa: PLR0913
-                     tol: float = 1e-6) -> dict:
-    """The reversal figures (reversal.measure) of each reversal leg: of the
-    data and of each model's prediction along it (predict's), each read
-    against the monotonic leg of the same start and control (the leg's name
-    without ``reversal_``: the data's leg, or the model's prediction of it);
-    with the data's seed std of each figure when the seeds are at hand (an
-    ensemble folder's seedS/ folders, or `spread_with`'s leg).
-
-    Parameters
-    ----------
-    rev : list of PathData
-        The reversal legs (their ``turns``).
-    monotonic : list of PathData
-        The folder's other legs.
-    models : dict
-        Column -> (parameters or CoulombSlip, predict's output on the legs).
-    data_dir : Path
-        The folder validated.
-    spread_with : Path, optional
-        A second sample's folder.
-    tol : float
-        The relation's integration tolerance.
-
-    Returns
-    -------
-    dict
-        Leg file name -> {"kind", "monotonic" (file name or None),
-        "figures": {"data" or a model: figures or None}, "seed_std",
-        "spread_source"}.
-
-    Examples
-    --------
-    >>> reversal_figures(rev, legs, {"paper": (fit.parameters, pred)}, "ens")   # doctest: +SKIP
-    """
-    by_stem = {Path(p.name).stem: p for p in monotonic}
-    out = {}
-    for p in rev:
-        stem = Path(p.name).stem
-        twin = by_stem.get(stem[len(REVERSAL_PREFIX) + 1:])
-        figs = {"data": R.measure(p, monotonic=twin)}
-        for k, (m, pred) in models.items():
-            e = pred[p.name]
-            tw = predict(m, [twin], tol=tol)[twin.name]["pred"] if twin is not None else None
-            figs[k] = None if e["pred"] is None else R.measure(e["pred"], p.kind, e["data"].turns, tw)
-        std, source = _reversal_seed_std(p, twin, data_dir, spread_with)
-        out[Path(p.name).name] = {"kind": p.kind, "monotonic": None if twin is None else Path(twin.name).name,
-                                  "figures": figs, "seed_std": std, "spread_source": source}
-    return out
-
-
-def _reversal_seed_std(p: PathData, twin, data_dir, spread_with) -> tuple:
-    """(seed std of each figure, how it was measured), or (None, None): the
-    seeds of an ensemble folder (its metadata's seeds, their seedS/ folders)
-    or the two samples data_dir and spread_with."""
-    from .spread import ensemble_seeds
-
-    d, name = Path(data_dir), Path(p.name).name
-    seeds = ensemble_seeds(d)
-    if spread_with is not None:
-        folders, source = [Path(spread_with)], f"the two samples {d} and {spread_with}"
-        figs = [R.measure(p, monotonic=twin)]
-    elif seeds:
-        folders, source, figs = [d / f"seed{s}" for s in seeds], f"the {len(seeds)} seeds' own legs", []
-    else:
-        return None, None
-    for f in folders:
-        if not (f / name).is_file():
-            return None, None
-        leg = load_path(f / name, p.kind, stiffness=p.stiffness, reversal=True)
-        tf = f / f"{name[len(REVERSAL_PREFIX) + 1:]}"
-        tw = load_path(tf, p.kind, stiffness=p.stiffness) if twin is not None and tf.is_file() else None
-        figs.append(R.measure(leg, monotonic=tw))
-    return R.seed_std(figs), source
-
-
 def reversal_text(summary: dict, markdown_table: bool = True) -> list:
-    """The reversal figures of each reversal leg (reversal_figures), the
+    """The reversal figures of each reversal leg (reversal.compare), the
     data beside each model validated, as Markdown (or plain text) lines;
     [] without reversal legs.
 
@@ -557,7 +481,10 @@ def run_validation(data_dir, out, *, cnl_calibration=None, extended=False,  # no
                    validation_coulomb=table_c, validation_coulomb_worst=_worst(table_c))
     others = ({"paper's relation": pred} if extended else {}) | {"Coulomb-slip joint": pred_c}
     models = {"paper": (fit.parameters, pred)} | ({"extended": (fit_x.parameters, pred_x)} if extended else {})
-    summary["reversal"] = reversal_figures(rev, paths, models | {"coulomb": (c, pred_c)}, data_dir, spread_with, tol)
+    # the reversal figures, each model also on the monotonic leg each reversal leg is read against
+    twins = [t for t in paths if any(R.twin(p, paths) is t for p in rev)]
+    summary["reversal"] = R.compare(rev, paths, {k: predict(m, twins, tol=tol) | pr for k, (m, pr) in (
+        models | {"coulomb": (c, pred_c)}).items()}, data_dir, spread_with)
     summary["comparison"] = comparison_table(summary)
     summary["dem_vs_paper"] = dem_vs_paper(paths, main_fit)
     summary["dem_vs_paper"]["scaling"] = _scaling_note(data_dir)

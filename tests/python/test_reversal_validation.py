@@ -147,10 +147,11 @@ def test_the_figures_of_an_elastic_perfectly_plastic_leg_are_its_closed_form():
     """ks 10 MPa/mm, limit 3 MPa at sigma 5: unloading and reload stiffness ks, tau = 0
     after limit / ks = 0.3 mm back, -tan(phi) = -0.6 at the end of the way back, the
     reload back on the limit at the turn's gamma; u closing at 0.5 mm per mm back
-    (the normal rates, at the turn and after tau = 0); the monotonic leg rejoined."""
+    (the normal rates, at the turn and after tau = 0); the monotonic leg rejoined
+    (its u from another start: compared as the change from each leg's start)."""
     u = np.concatenate([np.zeros(201), 0.5 * (2.0 - G[201:301]), 0.5 + 0 * G[301:]])
     leg = {"gamma": G, "u": u, "tau": _epp(), "sigma": 5 + 0 * G}
-    mono = {"gamma": np.linspace(0, 3, 31), "u": 0.5 + 0 * np.linspace(0, 3, 31),
+    mono = {"gamma": np.linspace(0, 3, 31), "u": np.where(np.linspace(0, 3, 31) >= 2.0, 0.5, 0.0) + 0.1,
             "tau": np.minimum(10 * np.linspace(0, 3, 31), 3.0), "sigma": 5 + 0 * np.linspace(0, 3, 31)}
     f = R.measure(leg, "CNL", TURNS, monotonic=mono)
     want = {"k_unload": 10.0, "normal_rate": 0.5, "back_to_zero": 0.3, "normal_rate_after_zero": 0.5,
@@ -245,7 +246,7 @@ def test_an_ensembles_reversal_leg_carries_its_spread_and_its_figures_seed_std(t
     want = math.sqrt(3 / 2) * np.sqrt(np.mean(p.spread.std["tau"][1:] ** 2)) / np.ptp(p.tau)
     assert got["legs"]["reversal_cnl_5MPa.csv"]["tau"] == pytest.approx(want, rel=1e-12) and want > 0
     mono = [q for q in load_dataset(ens) if Path(q.name).name == "cnl_5MPa.csv"]
-    std, source = V._reversal_seed_std(p, mono[0], ens, None)
+    std, source = R._figures_seed_std(p, mono[0], ens, None)
     seeds = [R.measure(load_path(ens / f"seed{s}" / "reversal_cnl_5MPa.csv", "CNL", reversal=True),
                        monotonic=load_path(ens / f"seed{s}" / "cnl_5MPa.csv", "CNL")) for s in (1, 2, 3)]
     assert std["k_unload"] == pytest.approx(np.std([f["k_unload"] for f in seeds], ddof=1), rel=1e-12)
