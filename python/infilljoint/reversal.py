@@ -259,14 +259,15 @@ def table_lines(reversal: dict, columns: list, markdown_table: bool = True) -> l
         L.append(f"{leg} ({r['kind']}{mono})" + (f"; seed std: {r['spread_source']}" if r.get("seed_std") else ""))
         heads = [h for _, h in cols]
         wid = [max(9, len(h)) for h in heads]
+        labels = {k: "{} ({})".format(*(t.format(**subst) for t in LABELS.get(
+            k, LABELS["rejoin_{q}"] if k.startswith("rejoin_") else (k, "")))) for k in keys}
+        lw = max([66] + [len(x) for x in labels.values()])
         L += (["", "| figure | " + " | ".join(heads) + " |", "|---|" + "---|" * len(cols)] if markdown_table
-              else [f"{'figure':66s} " + " ".join(f"{h:>{n}s}" for h, n in zip(heads, wid))])
+              else [f"{'figure':{lw}s} " + " ".join(f"{h:>{n}s}" for h, n in zip(heads, wid))])
         for k in keys:
-            name, unit = LABELS.get(k, LABELS["rejoin_{q}"] if k.startswith("rejoin_") else (k, ""))
-            label = f"{name.format(**subst)} ({unit.format(**subst)})"
             cells = [_cell((vals.get(c) or {}).get(k)) for c, _ in cols]
-            L.append(f"| {label} | " + " | ".join(cells) + " |" if markdown_table else
-                     f"{label:66s} " + " ".join(f"{x:>{n}s}" for x, n in zip(cells, wid)))
+            L.append(f"| {labels[k]} | " + " | ".join(cells) + " |" if markdown_table else
+                     f"{labels[k]:{lw}s} " + " ".join(f"{x:>{n}s}" for x, n in zip(cells, wid)))
         L.append("")
     return L
 
