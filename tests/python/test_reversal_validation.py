@@ -18,7 +18,7 @@ from infilljoint import spread
 from infilljoint import validation as V
 from infilljoint.cli import main
 from infilljoint.coulomb import CoulombSlip, replay_coulomb
-from infilljoint.data import MONOTONIC_JITTER, PathData, load_dataset, load_path
+from infilljoint.data import MONOTONIC_JITTER, PathData, SeedSpread, load_dataset, load_path
 from infilljoint.dem.ensemble import GENERATOR, write_mean
 from infilljoint.kinds import TURN_BACK
 from infilljoint.replay import leg_for
@@ -282,8 +282,11 @@ def test_the_reversal_figure_draws_each_leg_against_the_distance_with_its_seed_b
 
     from infilljoint.figures import draw_reversal
 
-    ens = _ensemble(tmp_path / "ens", seeds=(1, 2))
-    p = next(q for q in load_dataset(ens, reversal=True) if q.turns and q.kind == "CNS").subsample(30)
+    r = ij.drive(ij.Parameters(), [ij.CTD(sigma=5.0)] + [leg_for("CNS", g, 20.0) for g in (2.0, 1.0, 3.0)],
+                 points=10)
+    cols = {k: getattr(r, k)[10:] for k in ("gamma", "u", "tau", "sigma")}
+    p = load_path(cols, "CNS", name="reversal_cns", stiffness=20.0, reversal=True)
+    p.spread = SeedSpread.of_std({q: 0.05 + 0 * v for q, v in cols.items()}, cols, "mean +- 1 std")
     pred = {k: getattr(p, k) + 0.1 for k in ("gamma", "u", "tau", "sigma")}
     seen = []
     monkeypatch.setattr(plt, "close", seen.append)           # keep the figure to look at it
