@@ -38,6 +38,7 @@ DETERMINED_BY = {
     "dilatancy_slide": "CNL shears to large gamma (the decay of the dilation)",
     "stress_dilatancy": "CNL shears to large gamma (friction against dilation)",
     "dilatancy_below_line": "CNL shears (dilation before the line)",
+    "reversal_contraction": "a shear reversal stepping back below phi_c (calibration.reversal_parts)",
 }
 
 

@@ -55,7 +55,9 @@ def extension_guess(paths: Sequence[PathData], base: dict) -> dict:
     the G_gamma0 exponent from the initial CND slopes against sigma0 (log-log);
     a line dilatancy of 0.3 decaying over half the shear of the CNL legs,
     beta 0.4, half of the stress-dilatancy rate below the line (all must
-    start > 0: at d0 = 0 the others are invisible)."""
+    start > 0: at d0 = 0 the others are invisible), and the reversal
+    contraction of the DEM's reversals, 1 (only a step back reads it:
+    without a reversal leg it stays there, undetermined)."""
     g = dict(base)
     sref = g["sigma_ref"]
     cnl = [p for p in paths if p.kind == "CNL" and p.sigma[0] > 0]
@@ -78,4 +80,6 @@ def extension_guess(paths: Sequence[PathData], base: dict) -> dict:
         g["stress_dilatancy"] = 0.4
     if g.get("dilatancy_below_line", 0.0) == 0.0:
         g["dilatancy_below_line"] = 0.5
+    if g.get("reversal_contraction", 0.0) == 0.0:
+        g["reversal_contraction"] = 1.0
     return g

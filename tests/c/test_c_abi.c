@@ -50,7 +50,7 @@ static void test_parameters(void) {
   double v = 0.0;
   size_t i, n = ij_parameter_count();
   CHECK(m != NULL);
-  CHECK(n == 22);
+  CHECK(n == 23);
   CHECK(ij_parameter_name(n) == NULL);
   for (i = 0; i < n; ++i) {
     const char *name = ij_parameter_name(i);
@@ -367,6 +367,29 @@ static void test_project(void) {
   ij_model_destroy(m);
 }
 
+/* The reversal contraction through the C ABI: Table 2 with c_r = 0.6, a step
+ * back at tau/sigma = 0.1 (below tan phi_c) reads N_gamma^- = -2.4 + 0.6
+ * (2.4 + 3.5 x 3.4) = 6.18 MPa/mm; on CND (du = 0) tau and sigma fall
+ * linearly at G_gamma0 and N_gamma^- (tests/python/test_reversal_extension.py
+ * checks the same numbers through Python). */
+static void test_reversal_contraction(void) {
+  ij_model *m = ij_model_create();
+  ij_state s;
+  double dtau = 0, dsig = 0, plus[4], minus[4], v = -1;
+  CHECK_CODE(ij_model_set(m, "reversal_contraction", 0.6), IJ_OK);
+  CHECK_CODE(ij_model_get(m, "reversal_contraction", &v), IJ_OK);
+  CHECK(v == 0.6);
+  CHECK_CODE(ij_model_set(m, "reversal_contraction", 1.5), IJ_E_PARAMETER);
+  CHECK_CODE(ij_increment(m, 0.5, 5.0, -0.01, 0.0, &dtau, &dsig), IJ_OK);
+  CHECK(rel_close(dtau, -0.038, 1e-13) && rel_close(dsig, -0.0618, 1e-13));
+  CHECK_CODE(ij_moduli(m, 0.5, 5.0, plus, minus), IJ_OK);
+  CHECK(plus[2] == -2.4 && rel_close(minus[2], 6.18, 1e-14));
+  CHECK_CODE(ij_state_init(m, &s, 0.5, 5.0), IJ_OK);
+  CHECK_CODE(ij_step(m, &s, -0.1, 0.0, 1e-10), IJ_OK);
+  CHECK(fabs(s.tau - (0.5 - 0.38)) <= 1e-9 && fabs(s.sigma - (5.0 - 0.618)) <= 1e-9);
+  ij_model_destroy(m);
+}
+
 int main(void) {
   test_parameters();
   test_failures_keep_model();
@@ -378,6 +401,7 @@ int main(void) {
   test_messages();
   test_project();
   test_3d();
+  test_reversal_contraction();
   printf("C ABI: %d checks, %d failures\n", checks, failures);
   return failures == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
 }

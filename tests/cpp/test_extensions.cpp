@@ -37,7 +37,7 @@ void test_off_by_default() {
   // each extension alone switches the model to the extended formulas
   const double Parameters::*fields[] = {&Parameters::dphi_deg, &Parameters::G_gamma0_exponent,
                                         &Parameters::G_gammaf_exponent, &Parameters::line_dilatancy,
-                                        &Parameters::dilatancy_below_line};
+                                        &Parameters::dilatancy_below_line, &Parameters::reversal_contraction};
   for (auto f : fields) {
     Parameters q;
     q.*const_cast<double Parameters::*>(f) = 0.1;
@@ -55,7 +55,9 @@ void test_off_by_default() {
       {&Parameters::G_gamma0_exponent, 1.0, "G_gamma0_exponent"}, {&Parameters::G_gammaf_exponent, -0.1, "G_gammaf_exponent"},
       {&Parameters::line_dilatancy, 2.5, "line_dilatancy"}, {&Parameters::dilatancy_slide, 0.0, "dilatancy_slide"},
       {&Parameters::stress_dilatancy, -0.5, "stress_dilatancy"},
-      {&Parameters::dilatancy_below_line, 1.5, "dilatancy_below_line"}};
+      {&Parameters::dilatancy_below_line, 1.5, "dilatancy_below_line"},
+      {&Parameters::reversal_contraction, -0.1, "reversal_contraction"},
+      {&Parameters::reversal_contraction, 1.5, "reversal_contraction"}};
   for (const auto &b : bad) {
     Parameters r;
     r.*(b.f) = b.v;
@@ -314,6 +316,99 @@ void test_kink_located() {
   CHECK(worst <= 1.0);
 }
 
+
+// The reversal contraction: a step back (dgamma' < 0) in the contractant zone
+// reads N_gamma^- = -N_gamma0 + c_r (N_gamma0 + r N_gamma_dil) instead of the
+// paper's -N_gamma0; every other modulus, every forward step (eq. 13's blend
+// of P- included) and every step in the dilatant zone or on the line are the
+// paper's bit for bit. On CND
+// (du = 0) eq. 13 reduces to the gamma column, so along a step back within
+// the contractant zone tau and sigma move linearly: dtau = G_gamma0 dgamma',
+// dsigma = N_gamma^- dgamma' (closed form, through the integrator too).
+void test_reversal_contraction() {
+  Parameters q;  // Table 2 with the extension
+  q.reversal_contraction = 0.6;
+  Model m, m0;
+  CHECK(m.set(q) == Status::ok && m.extended && m0.set(Parameters{}) == Status::ok);
+  const double c = q.reversal_contraction, N_minus = -q.N_gamma0 + c * (q.N_gamma0 + q.dilatancy_unload_ratio * q.N_gamma_dil);
+  CHECK_CLOSE(N_minus, 6.18, 1e-12, 0);  // -2.4 + 0.6 (2.4 + 3.5 x 3.4): a contraction
+  const double sigma = 5.0, tc = q.tan_phi_c(), t = q.tan_phi();
+  for (double o : {1.0, -1.0}) {  // mirror: tau < 0 sheared back with dgamma > 0
+    for (double x : {0.05, 0.5 * tc, 0.95 * tc}) {
+      const double tau = o * x * sigma;
+      const Vector2 a = increment(m, tau, sigma, -o * 0.01, 0.0);
+      CHECK_CLOSE(a(0), -o * q.G_gamma0 * 0.01, 1e-14, 1e-16);
+      CHECK_CLOSE(a(1), -N_minus * 0.01, 1e-14, 1e-16);
+      for (double du : {-0.003, 0.0, 0.002}) {
+        // forward steps (eq. 13's blend of P- included): the paper's
+        const Vector2 f = increment(m, tau, sigma, o * 0.01, du), f0 = increment(m0, tau, sigma, o * 0.01, du);
+        CHECK(f(0) == f0(0) && f(1) == f0(1));
+      }
+      // a step back with du != 0: eq. 13 with N_gamma^- of the extension in P-
+      const double dgb = -o * 0.01, dub = 0.002, n = std::hypot(dgb, dub);
+      const Vector2 b = increment(m, tau, sigma, dgb, dub), b0 = increment(m0, tau, sigma, dgb, dub);
+      CHECK(b(0) == b0(0));
+      CHECK_CLOSE(b(1) - b0(1), (N_minus + q.N_gamma0) * 0.5 * (-0.01 - 0.01 * 0.01 / n), 1e-9, 1e-17);
+    }
+    for (double x : {1.2 * tc, 0.9 * t, t}) {  // the dilatant zone and the line: the paper's
+      const double tau = o * x * sigma;
+      for (double du : {-0.003, 0.0, 0.002}) {
+        const Vector2 b = increment(m, tau, sigma, -o * 0.01, du), b0 = increment(m0, tau, sigma, -o * 0.01, du);
+        CHECK(b(0) == b0(0) && b(1) == b0(1));
+      }
+    }
+    // the integrator on CND: x from 0.8 tan(phi_c) down, within the zone (tau stays > 0)
+    State s;
+    s.sigma = sigma;
+    s.tau = o * 0.8 * tc * sigma;
+    const State s0 = s;
+    const double dg = -o * 0.1;  // 0.38 MPa of tau unloaded, x stays in (0, tan(phi_c))
+    CHECK(step(m, s, dg, 0.0, 1e-10) == Status::ok);
+    CHECK_CLOSE(s.tau - s0.tau, -o * q.G_gamma0 * 0.1, 1e-9, 1e-12);
+    CHECK_CLOSE(s.sigma - s0.sigma, -N_minus * 0.1, 1e-9, 1e-12);
+    CHECK(o * s.tau > 0.0 && o * s.tau / s.sigma < tc);
+  }
+  // opening near sigma = 0 with a little forward shear reaches the apex as the paper does
+  for (double c : {0.6, 1.0}) {
+    Parameters r = q;
+    r.reversal_contraction = c;
+    Model mc;
+    CHECK(mc.set(r) == Status::ok);
+    State s, s0;
+    s.tau = s0.tau = -0.0235343;
+    s.sigma = s0.sigma = 0.0424571;
+    CHECK(step(mc, s, -0.000747655, -0.0121261, 1e-8) == Status::ok);
+    CHECK(step(m0, s0, -0.000747655, -0.0121261, 1e-8) == Status::ok);
+    CHECK(s.sigma == 0.0 && s.tau == 0.0 && s.opening == s0.opening && s.opening > 0.0);
+  }
+  // c_r = 1: no jump of N_gamma^- at tan(phi_c)
+  Parameters r = q;
+  r.reversal_contraction = 1.0;
+  Model m1;
+  CHECK(m1.set(r) == Status::ok);
+  const ModuliPair below = moduli(m1, tc * (1.0 - 1e-12) * sigma, sigma), above = moduli(m1, tc * sigma, sigma);
+  CHECK_CLOSE(below.minus(1, 0), above.minus(1, 0), 1e-15, 0);
+  CHECK_CLOSE(above.minus(1, 0), r.dilatancy_unload_ratio * r.N_gamma_dil, 1e-15, 0);
+  // 3D along one axis = 2D, and the mirror, on a cyclic walk with the extension
+  State a, b;
+  State3D d;
+  a.sigma = b.sigma = d.sigma = 3.0;
+  std::mt19937_64 rng(26);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  int mismatch = 0, mirror = 0, backs_below_tc = 0;
+  for (int k = 0; k < 600; ++k) {
+    const double dg = 0.15 * U(rng), du = 0.02 * U(rng);
+    backs_below_tc += a.tau * dg < 0.0 && std::fabs(a.tau) < tc * a.sigma;
+    CHECK(step(m, a, dg, du, 1e-8) == Status::ok);
+    CHECK(step(m, b, -dg, du, 1e-8) == Status::ok);
+    CHECK(step3d(m, d, dg, 0.0, du, 1e-8) == Status::ok);
+    mismatch += !(d.tau1 == a.tau && d.tau2 == 0.0 && d.sigma == a.sigma && d.u == a.u);
+    mirror += !(b.tau == -a.tau && b.sigma == a.sigma && b.u == a.u);
+  }
+  CHECK(mismatch == 0 && mirror == 0);
+  CHECK(backs_below_tc > 50);  // the walk did step back in the contractant zone
+}
+
 }  // namespace
 
 int main() {
@@ -326,5 +421,6 @@ int main() {
   test_reduction_and_mirror();
   test_batch_route();
   test_kink_located();
+  test_reversal_contraction();
   return CHECK_REPORT();
 }

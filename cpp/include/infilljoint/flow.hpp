@@ -93,7 +93,10 @@ struct ModeFlow {
     const double wpg = 0.5 * (dg + qg), wmg = 0.5 * (dg - qg);
     const double wpu = 0.5 * (du + qu), wmu = 0.5 * (du - qu);
     f.dtau = P.plus(0, 0) * wpg + P.minus(0, 0) * wmg + P.plus(0, 1) * wpu + P.minus(0, 1) * wmu;
-    const double ds_gamma = P.plus(1, 0) * wpg + P.minus(1, 0) * wmg;
+    double N_minus = P.minus(1, 0);
+    if (dg < 0.0 && m.p.reversal_contraction != 0.0)  // a step back: the reversal extension (moduli.hpp)
+      N_minus += reversal_contraction_of(m, md == Mode::contractant ? Zone::contractant : Zone::dilatant);
+    const double ds_gamma = P.plus(1, 0) * wpg + N_minus * wmg;
     const double ds_u_reduced = P.plus(1, 1) * wpu + P.minus(1, 1) * wmu;
     f.dsigma = ds_gamma + x_sigma_factor * ds_u_reduced;
     // ds = (1-n) sigma^-n dsigma; only used for pure normal increments.

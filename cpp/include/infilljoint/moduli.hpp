@@ -259,6 +259,20 @@ inline ModuliPair oriented_moduli(const Model &m, Zone z, double x) noexcept {
   return oriented_moduli(m, z, x, m.paper);
 }
 
+// The reversal extension (docs/reference/shear-reversal.md): what a step back
+// (dgamma' < 0) adds to N_gamma^- in zone z. The paper undoes the virgin
+// contraction there (N_gamma^- = -N_gamma0: the joint dilates); with c_r =
+// reversal_contraction it contracts, N_gamma^- = -N_gamma0 + c_r (N_gamma0 +
+// r N_gamma_dil) (c_r = 1: the dilatant zone's r N_gamma_dil, no jump at
+// tan(phi_c)). Only a step back reads it: eq. 13's blend of a forward step
+// with du != 0 keeps the paper's N_gamma^- (else, near sigma = 0, the
+// blend's N_gamma^- > 0 would hold an opening joint off the apex).
+inline double reversal_contraction_of(const Model &m, Zone z) noexcept {
+  const Parameters &p = m.p;
+  return z == Zone::contractant ? p.reversal_contraction * (p.N_gamma0 + p.dilatancy_unload_ratio * p.N_gamma_dil)
+                                : 0.0;
+}
+
 // Eq. 13 for moduli P+, P- and increment d:
 //   (dtau, dsigma) = 1/2 (P+ + P-) d + 1/(2|d|) (P+ - P-) (dgamma^2, du^2).
 inline Vector2 eq13(const ModuliPair &P, double dgamma, double du) noexcept {
@@ -290,14 +304,18 @@ inline double orientation(double tau, double dgamma) noexcept {
 // For tau < 0 the mirror image: dgamma > 0 there plays the role of dgamma < 0
 // for tau > 0. At tau = 0 the positive orientation is returned.
 // `slide`: the accumulated sliding on the line (the dilatancy extension).
+// With the reversal extension P- is that of a step back (its N_gamma^- in
+// the contractant zone includes reversal_contraction_of).
 inline ModuliPair moduli(const Model &m, double tau, double sigma, double slide = 0.0) noexcept {
   const double o = tau < 0.0 ? -1.0 : 1.0;
   const Law L = m.law(sigma, slide);
   const double x = m.ratio(o * tau, sigma, L);
-  ModuliPair P = oriented_moduli(m, m.zone_of(x, L.t), x, L);
+  const Zone z = m.zone_of(x, L.t);
+  ModuliPair P = oriented_moduli(m, z, x, L);
   const double k = m.normal_factor(sigma);
   P.plus(1, 1) *= k;
   P.minus(1, 1) *= k;
+  if (m.p.reversal_contraction != 0.0) P.minus(1, 0) += reversal_contraction_of(m, z);  // P- of a step back
   if (o > 0) return P;
   // (dtau, dsigma) = diag(o,1) F(diag(o,1) d): swap the gamma columns and
   // flip the off-diagonal signs.
@@ -329,6 +347,7 @@ inline Vector2 increment(const Model &m, double tau, double sigma, double dgamma
   P.plus(1, 1) *= k;
   P.minus(1, 1) *= k;
   const double dg = o * dgamma;
+  if (dg < 0.0 && m.p.reversal_contraction != 0.0) P.minus(1, 0) += reversal_contraction_of(m, z);
   // below the line, forward shear's plastic dilatancy leaves eq. 13 the elastic part du_e = du + D dgamma'
   const double du_e = z == Zone::line ? du : du + L.plastic_dilatancy(x) * std::max(dg, 0.0);
   const Vector2 r = eq13(P, dg, du_e);
