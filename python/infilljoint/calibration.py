@@ -207,6 +207,71 @@ def calibrate(cnd=(), ctd=(), cnl=(), cns=(), *, data=None, options=None, **keyw
     return fit_dataset(data, opts)
 
 
+def reversal_parts(src, kind: str = "CND", stiffness: float = 0.0, name: str | None = None) -> list:
+    """A shear-reversal leg (gamma goes back within the leg) as its monotonic
+    parts, each a leg `calibrate` accepts.
+
+    The relation has no memory of a turn (docs/reference/shear-reversal.md):
+    its state at a row is the row itself, so each part replayed from its own
+    first row is the leg replayed through the turn. This is how the
+    reversal extension (`reversal_contraction`, and the paper's constant
+    `dilatancy_unload_ratio`, which only a step back reads) is fitted on a CND
+    reversal, e.g. ``calibrate(cnd=[*monotonic, *reversal_parts(f)], extended=True)``.
+    Keep CNL and CNS reversals for validation.
+
+    Parameters
+    ----------
+    src : str, path-like, (n, 4) array, dict of arrays or PathResult
+        The leg (contract layout: gamma, u, tau, sigma in mm and MPa).
+    kind : str
+        "CND", "CNL" or "CNS".
+    stiffness : float
+        K of a CNS leg (MPa/mm).
+    name : str, optional
+        Stem of the parts' names (default: the file name); a part is named
+        ``NAME:k`` (k = 0, 1, ...).
+
+    Returns
+    -------
+    list of PathData
+        The parts in order; consecutive parts share the turning row.
+
+    Raises
+    ------
+    ValueError
+        A bad leg (the `load_path` checks of each part, naming it).
+
+    Examples
+    --------
+    >>> p = ij.Parameters(reversal_contraction=0.7)
+    >>> r = ij.drive(p, [ij.CTD(sigma=5.0), ij.CND(gamma=0.6), ij.CND(gamma=0.1)], points=20)
+    >>> parts = ij.calibration.reversal_parts(np.column_stack([r.gamma, r.u, r.tau, r.sigma])[20:])
+    >>> [(round(float(q.gamma[0]), 2), round(float(q.gamma[-1]), 2)) for q in parts]
+    [(0.0, 0.6), (0.6, 0.1)]
+    """
+    from .data import load_path
+    from .paths import read_path
+
+    if isinstance(src, (str, Path)):
+        name = name or str(src)
+        d = read_path(src)
+    elif isinstance(src, dict):
+        d = src
+    elif hasattr(src, "gamma"):
+        d = {k: getattr(src, k) for k in ("gamma", "u", "tau", "sigma")}
+    else:
+        a = np.asarray(src, float)
+        d = {k: a[:, i] for i, k in enumerate(("gamma", "u", "tau", "sigma"))}
+    d = {k: np.asarray(d[k], float) for k in ("gamma", "u", "tau", "sigma")}
+    name = name or f"<{kind} reversal>"
+    step = np.sign(np.diff(d["gamma"]))
+    moving = np.flatnonzero(step)
+    # row j turns when gamma's step into it and its step out of it differ in sign
+    cuts = [0] + [int(j) for i, j in zip(moving[:-1], moving[1:]) if step[j] != step[i]] + [len(step)]
+    return [load_path({k: v[a:b + 1] for k, v in d.items()}, kind, name=f"{name}:{k}", stiffness=stiffness)
+            for k, (a, b) in enumerate(zip(cuts[:-1], cuts[1:]))]
+
+
 def fit_dataset(data: Dataset, opts: FitOptions) -> CalibrationResult:
     """The least-squares fit of `data` with `opts` (see `calibrate`).
 
