@@ -389,7 +389,9 @@ void test_reversal_contraction() {
   const ModuliPair below = moduli(m1, tc * (1.0 - 1e-12) * sigma, sigma), above = moduli(m1, tc * sigma, sigma);
   CHECK_CLOSE(below.minus(1, 0), above.minus(1, 0), 1e-15, 0);
   CHECK_CLOSE(above.minus(1, 0), r.dilatancy_unload_ratio * r.N_gamma_dil, 1e-15, 0);
-  // 3D along one axis = 2D, and the mirror, on a cyclic walk with the extension
+  // 3D along one axis = 2D, and the mirror, on a cyclic walk with the extension:
+  // 40 steps forward (dilating a little), 40 back closing (as under CNL: without
+  // closure a step back slides down the line to sigma = 0, never below tan(phi_c))
   State a, b;
   State3D d;
   a.sigma = b.sigma = d.sigma = 3.0;
@@ -397,7 +399,8 @@ void test_reversal_contraction() {
   std::uniform_real_distribution<double> U(-1.0, 1.0);
   int mismatch = 0, mirror = 0, backs_below_tc = 0;
   for (int k = 0; k < 600; ++k) {
-    const double dg = 0.15 * U(rng), du = 0.02 * U(rng);
+    const double sgn = (k / 40) % 2 ? -1.0 : 1.0, dg = sgn * 0.02 * (1.0 + 0.5 * U(rng));
+    const double du = (sgn < 0 ? 0.4 : -0.05) * std::fabs(dg) + 0.001 * U(rng);
     backs_below_tc += a.tau * dg < 0.0 && std::fabs(a.tau) < tc * a.sigma;
     CHECK(step(m, a, dg, du, 1e-8) == Status::ok);
     CHECK(step(m, b, -dg, du, 1e-8) == Status::ok);
