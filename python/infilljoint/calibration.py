@@ -310,6 +310,8 @@ def fit_dataset(data: Dataset, opts: FitOptions) -> CalibrationResult:
     bnds, lo, hi, x0, xs = _resolve_bounds(free, s0, opts.bounds)
     fun = _Residuals(fit_paths, s0, free, opts.weights, opts.cnl_outputs, opts.tol)
     held, act = _held_at_start(fun, x0, xs, hi)
+    for i in held:   # held: its start exactly (x0 was nudged inside the box only for the fit)
+        x0[i] = float(np.clip(s0[free[i]], lo[i], hi[i]))
 
     def fun_act(xa):
         x = x0.copy()

@@ -269,6 +269,17 @@ def test_single_cnd_leg_reports_only_true_statements(shear):
     assert "a test that would determine each" in rep and "a CNL or CNS shear" in rep
 
 
+def test_held_parameter_on_a_bound_keeps_its_start_exactly(shear):
+    """A held parameter whose start lies on its box's bound (reversal_contraction
+    starts at 1, its upper bound; nothing steps back on a monotonic CND leg) is
+    written as that start, not as the start nudged inside the box for the fit
+    (it was 0.999999 while the report said "held at its start value")."""
+    fit = calibrate(cnd=[shear[0]], free=["N_gamma0", "reversal_contraction"],
+                    start={"reversal_contraction": 1.0}, max_points=POINTS)
+    assert "reversal_contraction" in fit.held
+    assert fit.parameters.to_dict()["reversal_contraction"] == 1.0
+
+
 def test_bound_warning_names_the_parameter(shear):
     cnd, ctd, cns = shear
     fit = calibrate(cnd=[cnd], cns=[(cns, 20.0)], free=["phi_deg"], start=TRUE,
