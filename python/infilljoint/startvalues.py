@@ -80,6 +80,6 @@ def extension_guess(paths: Sequence[PathData], base: dict) -> dict:
         g["stress_dilatancy"] = 0.4
     if g.get("dilatancy_below_line", 0.0) == 0.0:
         g["dilatancy_below_line"] = 0.5
-    if g.get("reversal_contraction", 0.0) == 0.0:
-        g["reversal_contraction"] = 1.0
+    # reversal_contraction starts off (0): only a leg that steps back reads it, and an extension the
+    # data cannot determine stays off rather than on at an arbitrary start
     return g

@@ -243,8 +243,8 @@ def test_extended_round_trip(tmp_path):
                  stress_dilatancy=0.3, dilatancy_below_line=0.4)
     fit = calibrate(**cal, start=start, extended=True, max_points=40)
     got = fit.parameters.to_dict()
-    # the reversal contraction: no leg here steps back, so it stays at its start, undetermined
-    assert "reversal_contraction" in fit.undetermined and got["reversal_contraction"] == pytest.approx(1.0, abs=1e-5)
+    # the reversal contraction: no leg here steps back, so it stays off (its start), undetermined
+    assert "reversal_contraction" in fit.undetermined and got["reversal_contraction"] == 0.0
     for k in ("phi_deg",) + tuple(e for e in EXTENSIONS if e != "reversal_contraction"):
         sd = fit.uncertainty[k]
         assert math.isfinite(sd) and sd < 0.1 * abs(TRUE_EXT[k]), k
