@@ -250,25 +250,16 @@ def reversal_parts(src, kind: str = "CND", stiffness: float = 0.0, name: str | N
     [(0.0, 0.6), (0.6, 0.1)]
     """
     from .data import load_path
-    from .paths import read_path
 
-    if isinstance(src, (str, Path)):
-        name = name or str(src)
-        d = read_path(src)
-    elif isinstance(src, dict):
-        d = src
-    elif hasattr(src, "gamma"):
-        d = {k: getattr(src, k) for k in ("gamma", "u", "tau", "sigma")}
-    else:
-        a = np.asarray(src, float)
-        d = {k: a[:, i] for i, k in enumerate(("gamma", "u", "tau", "sigma"))}
-    d = {k: np.asarray(d[k], float) for k in ("gamma", "u", "tau", "sigma")}
+    if name is None and isinstance(src, (str, Path)):
+        name = str(src)
     name = name or f"<{kind} reversal>"
-    step = np.sign(np.diff(d["gamma"]))
-    moving = np.flatnonzero(step)
-    # row j turns when gamma's step into it and its step out of it differ in sign
-    cuts = [0] + [int(j) for i, j in zip(moving[:-1], moving[1:]) if step[j] != step[i]] + [len(step)]
-    return [load_path({k: v[a:b + 1] for k, v in d.items()}, kind, name=f"{name}:{k}", stiffness=stiffness)
+    # the leg read as validate reads it (its units and signs checked, the turns found as the lab
+    # import finds them, noise within a stretch smoothed), then cut at its turns
+    whole = load_path(src, kind, name=name, stiffness=stiffness, reversal=True)
+    cols = {k: getattr(whole, k) for k in ("gamma", "u", "tau", "sigma")}
+    cuts = [0, *whole.turns, len(whole.gamma) - 1]
+    return [load_path({k: v[a:b + 1] for k, v in cols.items()}, kind, name=f"{name}:{k}", stiffness=stiffness)
             for k, (a, b) in enumerate(zip(cuts[:-1], cuts[1:]))]
 
 
