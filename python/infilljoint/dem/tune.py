@@ -138,6 +138,9 @@ def _end_pool(ex: ProcessPoolExecutor) -> None:
         if w.is_alive():
             w.kill()
             w.join(1.0)
+    # the pool's manager thread closes its wake-up pipe once it sees the workers gone; joined here,
+    # or the interpreter's exit hook may write to that pipe as it closes (EBADF, a traceback at exit)
+    ex.shutdown(wait=True)
 
 
 def _run_many(todo, particles, out, jobs, records, n_total):
