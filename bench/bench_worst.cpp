@@ -73,6 +73,17 @@ int main(int argc, char **argv) {
           return st.evaluations;
         }),
         ref.median_us);
+  // the 3D tangent integrates the step, then replays its accepted pieces with sensitivities
+  print("the same through the 3D tangent (step3d_tangent: ij_step3d_tangent's scalar path)", time_calls(201, [&] {
+          ij::State3D s;
+          s.tau1 = 0.00048506180786799885; s.tau2 = 3.1225333504384421e-05; s.sigma = 0.001010608903697866;
+          ij::StepStats st;
+          ij::Matrix3 D;
+          ij::step3d_tangent(table2, s, -0.18314354596268601, -0.00061271372074805865, 0.00023911752021239997, 1e-8,
+                             D, &st, ij::host_step_evaluations);
+          return st.evaluations;
+        }),
+        ref.median_us);
   print("2D extension to opening from sigma 5e-6 MPa near the line (Table 2, tol 1e-9)", time_calls(201, [&] {
           ij::State s;
           s.tau = 0x1.e96ef0d16497cp-20; s.sigma = 0x1.42861124bc598p-18;
@@ -104,8 +115,8 @@ int main(int argc, char **argv) {
   // random hostile sample: each (model, state, increment, tol) timed once
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> U(0.0, 1.0);
-  std::vector<double> t2, t2t, t3;
-  long ev2 = 0, ev2t = 0, ev3 = 0;
+  std::vector<double> t2, t2t, t3, t3t;
+  long ev2 = 0, ev2t = 0, ev3 = 0, ev3t = 0;
   for (int k = 0; k < samples; ++k) {
     ij::Model m;
     if (m.set(random_parameters(rng)) != ij::Status::ok) continue;
@@ -131,13 +142,20 @@ int main(int argc, char **argv) {
     s3.sigma = sigma;
     s3.tau1 = 0.6 * x * m.t * sigma;
     s3.tau2 = 0.8 * x * m.t * sigma;
+    ij::State3D s3t = s3;
     ij::StepStats st3;
     t0 = now();
     ij::step3d(m, s3, dg, dg2, du, tol, &st3, ij::host_evaluations(m));
     t3.push_back(1e6 * (now() - t0));
     ev3 = std::max(ev3, st3.evaluations);
+    ij::Matrix3 D3;
+    ij::StepStats st3t;
+    t0 = now();
+    ij::step3d_tangent(m, s3t, dg, dg2, du, tol, D3, &st3t, ij::host_evaluations(m));
+    t3t.push_back(1e6 * (now() - t0));
+    ev3t = std::max(ev3t, st3t.evaluations);
   }
-  for (auto *t : {&t2, &t2t, &t3}) std::sort(t->begin(), t->end());
+  for (auto *t : {&t2, &t2t, &t3, &t3t}) std::sort(t->begin(), t->end());
   char name[160];
   std::snprintf(name, sizeof name, "random hostile 2D step (%zu models, sigma 1e-17..1e4, |d| 1e-7..10, tol 1e-12..1e-2)",
                 t2.size());
@@ -146,5 +164,6 @@ int main(int argc, char **argv) {
   print(name, {t2t[t2t.size() / 2], t2t.back(), ev2t}, ref.median_us);
   std::snprintf(name, sizeof name, "random hostile 3D step (%zu models, as above)", t3.size());
   print(name, {t3[t3.size() / 2], t3.back(), ev3}, ref.median_us);
+  print("the same through the 3D tangent (step3d_tangent)", {t3t[t3t.size() / 2], t3t.back(), ev3t}, ref.median_us);
   return 0;
 }

@@ -306,12 +306,16 @@ struct Soak {
   long steps = 0, models = 0, ok = 0, warned = 0, failed = 0, batch_diff = 0, nonfinite = 0, outside = 0, slow = 0;
   long over_1ms = 0, over_3ms = 0;  // calls over 1 and 3 ms CPU
   double max_ms = 0.0, limit_ms = 0.0;
+  const char *slowest = "none";  // the kind of call that took max_ms
   long codes[16] = {};  // by -code (0: success or warning)
   void operator+=(const Soak &o) {
     steps += o.steps; models += o.models; ok += o.ok; warned += o.warned; failed += o.failed;
     batch_diff += o.batch_diff; nonfinite += o.nonfinite; outside += o.outside; slow += o.slow;
     over_1ms += o.over_1ms; over_3ms += o.over_3ms;
-    max_ms = std::max(max_ms, o.max_ms);
+    if (o.max_ms > max_ms) {
+      max_ms = o.max_ms;
+      slowest = o.slowest;
+    }
     for (int c = 0; c < 16; ++c) codes[c] += o.codes[c];
   }
 };
@@ -347,7 +351,7 @@ double random_increment(std::mt19937_64 &rng) {
 }
 
 template <class S, class Step, class Batch>
-void soak_batch(Soak &k, std::vector<S> &start, Step &&step, Batch &&batch) {
+void soak_batch(Soak &k, const char *kind, std::vector<S> &start, Step &&step, Batch &&batch) {
   const size_t n = start.size();
   std::vector<S> one = start, many = start;
   std::vector<int> codes(n), bcodes(n, sentinel);
@@ -355,7 +359,10 @@ void soak_batch(Soak &k, std::vector<S> &start, Step &&step, Batch &&batch) {
     const double t0 = cpu_seconds();
     codes[i] = step(one[i], i);
     const double ms = 1e3 * (cpu_seconds() - t0);
-    k.max_ms = std::max(k.max_ms, ms);
+    if (ms > k.max_ms) {
+      k.max_ms = ms;
+      k.slowest = kind;
+    }
     k.slow += ms > k.limit_ms ? 1 : 0;
     k.over_1ms += ms > 1.0 ? 1 : 0;
     k.over_3ms += ms > 3.0 ? 1 : 0;
@@ -388,9 +395,9 @@ void count_domain(Soak &k, const ij_model *m, const ij_state3d &s, int code) {
 void print_soak(const char *what, const Soak &k) {
   std::printf("%s: %ld steps over %ld models: %ld ok, %ld tolerance not met, %ld refused; "
               "%ld batch/single differences, %ld non-finite, %ld outside the domain, %ld over %g ms "
-              "(max %.3g ms CPU; %ld over 1 ms, %ld over 3 ms)\n",
+              "(max %.3g ms CPU, a %s; %ld over 1 ms, %ld over 3 ms)\n",
               what, k.steps, k.models, k.ok, k.warned, k.failed, k.batch_diff, k.nonfinite, k.outside, k.slow,
-              k.limit_ms, k.max_ms, k.over_1ms, k.over_3ms);
+              k.limit_ms, k.max_ms, k.slowest, k.over_1ms, k.over_3ms);
 }
 
 // One thread's part of the soak: `total` steps from `seed`.
@@ -438,7 +445,7 @@ Soak soak_part(long total, unsigned seed, double limit_ms, bool progress) {
         du[i] = random_increment(rng);
       }
       const bool tangent = round == 3;
-      soak_batch(k, s2,
+      soak_batch(k, tangent ? "2D tangent step" : "2D step", s2,
                  [&](ij_state &s, size_t i) {
                    if (!tangent) {
                      const ij_state s0 = s;
@@ -460,7 +467,7 @@ Soak soak_part(long total, unsigned seed, double limit_ms, bool progress) {
                    if (tangent) ij_step_batch_tangent(m, batch, v.data(), dg.data(), du.data(), tol, Dm.data(), codes.data());
                    else ij_step_batch(m, batch, v.data(), dg.data(), du.data(), tol, codes.data());
                  });
-      soak_batch(k, s3,
+      soak_batch(k, "3D step", s3,
                  [&](ij_state3d &s, size_t i) {
                    const int c = ij_step3d(m, &s, dg[i], dg2[i], du[i], tol);
                    count_domain(k, m, s, c);
