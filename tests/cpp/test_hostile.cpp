@@ -467,9 +467,15 @@ Soak soak_part(long total, unsigned seed, double limit_ms, bool progress) {
                    if (tangent) ij_step_batch_tangent(m, batch, v.data(), dg.data(), du.data(), tol, Dm.data(), codes.data());
                    else ij_step_batch(m, batch, v.data(), dg.data(), du.data(), tol, codes.data());
                  });
-      soak_batch(k, "3D step", s3,
+      // the last round's 3D calls are tangent steps where the model allows them (the paper's relation):
+      // their state is ij_step3d's bit for bit, so the batch comparison checks that too
+      soak_batch(k, tangent ? "3D tangent step" : "3D step", s3,
                  [&](ij_state3d &s, size_t i) {
-                   const int c = ij_step3d(m, &s, dg[i], dg2[i], du[i], tol);
+                   double D[9];
+                   int c = tangent ? ij_step3d_tangent(m, &s, dg[i], dg2[i], du[i], tol, D) : IJ_E_UNSUPPORTED;
+                   if (c == IJ_E_UNSUPPORTED) c = ij_step3d(m, &s, dg[i], dg2[i], du[i], tol);
+                   else if (c >= 0)
+                     for (double v : D) k.nonfinite += std::isfinite(v) ? 0 : 1;
                    count_domain(k, m, s, c);
                    return c;
                  },
