@@ -41,10 +41,11 @@ grep -h '^soak:' "$record"/part-*.txt | awk '
   { for (i = 1; i <= NF; i++) {
       if ($(i+1) == "steps") s += $i; if ($(i+1) == "models:") m += $i; if ($(i+1) == "ok,") ok += $i
       if ($(i+1) == "tolerance") w += $i; if ($(i+1) == "refused;") r += $i; if ($(i+1) == "batch/single") d += $i
+      if ($(i+1) == "3D" && $(i+2) == "tangents") nc += $i
       if ($(i+1) == "non-finite,") nf += $i; if ($(i+1) == "outside") o += $i; if ($(i+1) == "over" && $(i+3) == "ms") sl += $i
       if ($i == "(max") { v = $(i+1) + 0; if (v > mx) { mx = v; kind = ""  # "(max V ms CPU, a KIND;"
           for (j = i + 5; j <= NF; j++) { kind = kind (kind == "" ? "" : " ") $j; if ($j ~ /;$/) break }
           sub(/;$/, "", kind) } } } }
   END { printf "soak total: %d steps over %d models: %d ok, %d tolerance not met, %d refused; %d batch/single differences, " \
-               "%d non-finite, %d outside the domain, %d over 10 ms (max %.3g ms CPU, a %s)\n", s, m, ok, w, r, d, nf, o, sl, mx, kind
+               "%d non-finite, %d outside the domain, %d over 10 ms (max %.3g ms CPU, a %s; %d 3D tangents not carried)\n", s, m, ok, w, r, d, nf, o, sl, mx, kind, nc
         exit (d || nf || o || sl) ? 1 : 0 }'

@@ -253,10 +253,13 @@ IJ_API int ij_abi_check(size_t state_size, size_t state3d_size);
  * steps, events and projections differentiated as taken; with the
  * extensions on, the accumulated sliding carried too). D = 0 for a joint open (or at
  * sigma = 0) at the end of the step; for a zero increment (P+ + P-)/2 at the
- * state, the mean over all directions. Returns: as ij_step, and IJ_E_NULL
- * for D NULL. D is written on success and with IJ_W_TOLERANCE (then, for a
- * 3D step or a tangent that could not be carried, the mean tangent at the
- * end state); never NaN or infinite. On failure: *state and D are unchanged. */
+ * state, the mean over all directions. Returns: as ij_step, except
+ * IJ_W_TOLERANCE where the step met tol but its tangent could not be carried
+ * (not finite: an increment below ~1e-154, whose square underflows), and
+ * IJ_E_NULL for D NULL. D is written on success and with IJ_W_TOLERANCE
+ * (then, for a 3D step or a tangent that could not be carried, the mean
+ * tangent at the end state); never NaN or infinite. On failure: *state and D
+ * are unchanged. */
 IJ_API int ij_step_tangent(const ij_model *model, ij_state *state, double dgamma, double du, double tol,
                            double D[4]);
 /* n contacts, each as ij_step_tangent (zero increments: state kept, D as
@@ -277,9 +280,11 @@ IJ_API int ij_step_batch_tangent_soa(const ij_model *model, size_t n, double *ta
 /* The same step as ij_step3d plus D = d(tau1, tau2, sigma)/d(dgamma1,
  * dgamma2, du), row-major 3x3, through the along/across split as
  * implemented (docs/implicit.md). Zero when open at the end. The paper's
- * relation only. Returns: as ij_step3d; IJ_E_NULL for D NULL;
- * IJ_E_UNSUPPORTED with any extension on. On failure: *state and D are
- * unchanged. */
+ * relation only. Returns: as ij_step3d (the state is ij_step3d's bit for
+ * bit), except IJ_W_TOLERANCE with the mean tangent where the tangent could
+ * not be carried (as ij_step_tangent; also a shear increment below ~1e-154
+ * beside a larger normal one); IJ_E_NULL for D NULL; IJ_E_UNSUPPORTED with
+ * any extension on. On failure: *state and D are unchanged. */
 IJ_API int ij_step3d_tangent(const ij_model *model, ij_state3d *state, double dgamma1, double dgamma2, double du,
                              double tol, double D[9]);
 

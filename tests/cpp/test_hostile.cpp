@@ -137,6 +137,17 @@ void tangents_finite() {
   double D[4];
   CHECK(ij_step_tangent(m, &s, 5e-324, 0.0, 1e-8, D) >= 0);
   CHECK(std::isfinite(D[0]) && std::isfinite(D[1]) && std::isfinite(D[2]) && std::isfinite(D[3]));
+  // a 3D shear increment so small that its direction's derivative overflows (a soak case): the state is
+  // ij_step3d's, the status says the tangent was not carried (1) and D is the mean tangent, finite
+  {
+    ij_state3d t, p;
+    ij_state3d_init(m, &t, -0x1.37aa0d2954669p-11, 0x1.bf7a4885a7731p-10, 0x1.191f681007459p-6);
+    p = t;
+    double D3[9] = {NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN};
+    CHECK(ij_step3d_tangent(m, &t, 0.0, -0x1.500c3b6da5f8cp-806, 0.0, 1e-8, D3) == IJ_W_TOLERANCE);
+    CHECK(ij_step3d(m, &p, 0.0, -0x1.500c3b6da5f8cp-806, 0.0, 1e-8) == IJ_OK && same_bits(t, p));
+    for (double v : D3) CHECK(std::isfinite(v));
+  }
   // every extension on (the soak case of the audit)
   ij_model_set(m, "dphi_deg", 4.0);
   ij_model_set(m, "G_gamma0_exponent", 0.4);
@@ -305,13 +316,14 @@ constexpr double short_soak_limit_ms = 25.0;
 struct Soak {
   long steps = 0, models = 0, ok = 0, warned = 0, failed = 0, batch_diff = 0, nonfinite = 0, outside = 0, slow = 0;
   long over_1ms = 0, over_3ms = 0;  // calls over 1 and 3 ms CPU
+  long not_carried = 0;  // 3D tangent steps that met tol but returned the mean tangent (status 1 where ij_step3d says 0)
   double max_ms = 0.0, limit_ms = 0.0;
   const char *slowest = "none";  // the kind of call that took max_ms
   long codes[16] = {};  // by -code (0: success or warning)
   void operator+=(const Soak &o) {
     steps += o.steps; models += o.models; ok += o.ok; warned += o.warned; failed += o.failed;
     batch_diff += o.batch_diff; nonfinite += o.nonfinite; outside += o.outside; slow += o.slow;
-    over_1ms += o.over_1ms; over_3ms += o.over_3ms;
+    over_1ms += o.over_1ms; over_3ms += o.over_3ms; not_carried += o.not_carried;
     if (o.max_ms > max_ms) {
       max_ms = o.max_ms;
       slowest = o.slowest;
@@ -350,8 +362,14 @@ double random_increment(std::mt19937_64 &rng) {
   return U(rng) < 0.5 ? -mag : mag;
 }
 
+// step: the single call on one contact; batch: the batch call on all. With
+// tangent_of_step, the single call is a tangent step and the batch a plain
+// one: the states must be the same bits and so must the codes, except a
+// tangent that met tol but could not be carried (not finite: a shear
+// increment so small that the derivative of its direction overflows),
+// which returns status 1 with the mean tangent where the step returns 0.
 template <class S, class Step, class Batch>
-void soak_batch(Soak &k, const char *kind, std::vector<S> &start, Step &&step, Batch &&batch) {
+void soak_batch(Soak &k, const char *kind, bool tangent_of_step, std::vector<S> &start, Step &&step, Batch &&batch) {
   const size_t n = start.size();
   std::vector<S> one = start, many = start;
   std::vector<int> codes(n), bcodes(n, sentinel);
@@ -372,8 +390,11 @@ void soak_batch(Soak &k, const char *kind, std::vector<S> &start, Step &&step, B
     else ++k.failed;
   }
   batch(many, bcodes);
-  for (size_t i = 0; i < n; ++i)
-    if (!same_bits(one[i], many[i]) || codes[i] != bcodes[i]) ++k.batch_diff;
+  for (size_t i = 0; i < n; ++i) {
+    const bool not_carried = tangent_of_step && codes[i] == IJ_W_TOLERANCE && bcodes[i] == IJ_OK;
+    if (!same_bits(one[i], many[i]) || (codes[i] != bcodes[i] && !not_carried)) ++k.batch_diff;
+    else k.not_carried += not_carried ? 1 : 0;
+  }
 }
 
 // After a success the state is one the library accepts (a zero step checks it).
@@ -395,9 +416,9 @@ void count_domain(Soak &k, const ij_model *m, const ij_state3d &s, int code) {
 void print_soak(const char *what, const Soak &k) {
   std::printf("%s: %ld steps over %ld models: %ld ok, %ld tolerance not met, %ld refused; "
               "%ld batch/single differences, %ld non-finite, %ld outside the domain, %ld over %g ms "
-              "(max %.3g ms CPU, a %s; %ld over 1 ms, %ld over 3 ms)\n",
+              "(max %.3g ms CPU, a %s; %ld over 1 ms, %ld over 3 ms; %ld 3D tangents not carried)\n",
               what, k.steps, k.models, k.ok, k.warned, k.failed, k.batch_diff, k.nonfinite, k.outside, k.slow,
-              k.limit_ms, k.max_ms, k.slowest, k.over_1ms, k.over_3ms);
+              k.limit_ms, k.max_ms, k.slowest, k.over_1ms, k.over_3ms, k.not_carried);
 }
 
 // One thread's part of the soak: `total` steps from `seed`.
@@ -445,7 +466,7 @@ Soak soak_part(long total, unsigned seed, double limit_ms, bool progress) {
         du[i] = random_increment(rng);
       }
       const bool tangent = round == 3;
-      soak_batch(k, tangent ? "2D tangent step" : "2D step", s2,
+      soak_batch(k, tangent ? "2D tangent step" : "2D step", false, s2,
                  [&](ij_state &s, size_t i) {
                    if (!tangent) {
                      const ij_state s0 = s;
@@ -469,7 +490,7 @@ Soak soak_part(long total, unsigned seed, double limit_ms, bool progress) {
                  });
       // the last round's 3D calls are tangent steps where the model allows them (the paper's relation):
       // their state is ij_step3d's bit for bit, so the batch comparison checks that too
-      soak_batch(k, tangent ? "3D tangent step" : "3D step", s3,
+      soak_batch(k, tangent ? "3D tangent step" : "3D step", tangent, s3,
                  [&](ij_state3d &s, size_t i) {
                    double D[9];
                    int c = tangent ? ij_step3d_tangent(m, &s, dg[i], dg2[i], du[i], tol, D) : IJ_E_UNSUPPORTED;
