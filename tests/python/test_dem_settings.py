@@ -18,7 +18,10 @@ from infilljoint.dem.plan import branches_held, build_plan
 from infilljoint.outputs import Refusal
 
 ROOT = Path(__file__).resolve().parents[2]
-DATA = sorted(p.parent for p in (ROOT / "data").glob("*/metadata.json"))
+ENSEMBLE = "infilljoint.dem ensemble"  # the generator an ensemble folder's metadata.json records
+# the `dem run` folders of data/ (an ensemble folder holds its seeds' runs, checked below)
+DATA = sorted(p.parent for p in (ROOT / "data").glob("*/metadata.json")
+              if json.loads(p.read_text()).get("generator") != ENSEMBLE)
 
 
 def _recorded(meta: dict) -> dict:
@@ -123,3 +126,24 @@ def test_config_and_smoke_are_refused_together(tmp_path, capsys):
     f.write_text(settings_text(Config(), {}))
     assert dem_main(["run", "--smoke", "--config", str(f), "--out", str(tmp_path / "o")]) == 2
     assert "--config, --smoke" in capsys.readouterr().err
+
+
+def test_the_committed_ensemble_holds_finished_seeds_of_its_settings():
+    """data/ensemble: every seed folder is a complete `dem run` of the ensemble's
+    settings with its own seed (so `dem ensemble --out data/ensemble` keeps it and
+    runs only the seeds it lacks), and the mean covers exactly those seeds."""
+    from dataclasses import replace
+
+    from infilljoint.dem.ensemble import seed_finished
+
+    ens = ROOT / "data" / "ensemble"
+    cfg, run = read_settings(ens / "settings.toml")
+    seeds = sorted(int(p.name[4:]) for p in ens.glob("seed*") if p.is_dir())
+    assert len(seeds) >= 2
+    for s in seeds:
+        assert seed_finished(ens / f"seed{s}", replace(cfg, seed=s)), s
+    meta = json.loads((ens / "metadata.json").read_text())
+    assert meta["generator"] == ENSEMBLE and sorted(meta["seeds"]) == seeds
+    assert (meta["np"], meta["jobs"]) == (run["np"], run["jobs"])
+    index = json.loads((ens / "index.json").read_text())
+    assert {e["file"] for e in index} == {e["file"] for e in json.loads((ens / f"seed{seeds[0]}" / "index.json").read_text())}
