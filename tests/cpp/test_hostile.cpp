@@ -365,9 +365,9 @@ double random_increment(std::mt19937_64 &rng) {
 // step: the single call on one contact; batch: the batch call on all. With
 // tangent_of_step, the single call is a tangent step and the batch a plain
 // one: the states must be the same bits and so must the codes, except a
-// tangent that met tol but could not be carried (not finite: a shear
-// increment so small that the derivative of its direction overflows),
-// which returns status 1 with the mean tangent where the step returns 0.
+// tangent that met tol but could not be carried (not finite: an increment
+// component below ~1e-154, whose square underflows; infilljoint.h), which
+// returns status 1 with the mean tangent where the step returns 0.
 template <class S, class Step, class Batch>
 void soak_batch(Soak &k, const char *kind, bool tangent_of_step, std::vector<S> &start, Step &&step, Batch &&batch) {
   const size_t n = start.size();
