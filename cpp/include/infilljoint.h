@@ -159,7 +159,9 @@ IJ_API int ij_step_batch(const ij_model *model, size_t n, ij_state *states, cons
 IJ_API int ij_increment(const ij_model *model, double tau, double sigma, double dgamma, double du,
                         double *dtau, double *dsigma);
 /* The moduli P+ and P- of eq. 11 at (tau, sigma), each row-major
- * [G_gamma, G_u, N_gamma, N_u] (stress per length). Returns: IJ_OK;
+ * [G_gamma, G_u, N_gamma, N_u] (stress per length); with the reversal
+ * extensions on (reversal_contraction, reversal_stiffness_ratio) P- is that
+ * of a step back, which is what they change. Returns: IJ_OK;
  * IJ_E_NULL (model, plus or minus NULL); IJ_E_STATE; IJ_E_NONFINITE. On
  * failure: plus and minus are unchanged. */
 IJ_API int ij_moduli(const ij_model *model, double tau, double sigma, double plus[4], double minus[4]);

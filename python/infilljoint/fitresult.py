@@ -23,7 +23,7 @@ DEFAULT_FREE = ("N_gamma0", "N_gamma_dil", "G_gamma0", "G_gammaf", "N_u0", "N_uf
 CONSTANTS = ("dilatancy_unload_ratio", "normal_unload_ratio", "stiffness_decay_base", "normal_exponent")
 #: the extensions beyond the paper, freed by extended=True
 EXTENSIONS = ("dphi_deg", "G_gamma0_exponent", "G_gammaf_exponent", "line_dilatancy", "dilatancy_slide",
-              "stress_dilatancy", "dilatancy_below_line", "reversal_contraction")
+              "stress_dilatancy", "dilatancy_below_line", "reversal_contraction", "reversal_stiffness_ratio")
 
 
 @dataclass

@@ -39,6 +39,7 @@ DETERMINED_BY = {
     "stress_dilatancy": "CNL shears to large gamma (friction against dilation)",
     "dilatancy_below_line": "CNL shears (dilation before the line)",
     "reversal_contraction": "a shear reversal stepping back below phi_c (calibration.reversal_parts)",
+    "reversal_stiffness_ratio": "a shear reversal: tau on the way back (calibration.reversal_parts)",
 }
 
 

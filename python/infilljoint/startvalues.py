@@ -80,6 +80,6 @@ def extension_guess(paths: Sequence[PathData], base: dict) -> dict:
         g["stress_dilatancy"] = 0.4
     if g.get("dilatancy_below_line", 0.0) == 0.0:
         g["dilatancy_below_line"] = 0.5
-    # reversal_contraction starts off (0): only a leg that steps back reads it, and an extension the
-    # data cannot determine stays off rather than on at an arbitrary start
+    # reversal_contraction (0) and reversal_stiffness_ratio (1) start off: only a leg that steps back
+    # reads them, and an extension the data cannot determine stays off rather than on at an arbitrary start
     return g

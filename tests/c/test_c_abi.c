@@ -50,7 +50,7 @@ static void test_parameters(void) {
   double v = 0.0;
   size_t i, n = ij_parameter_count();
   CHECK(m != NULL);
-  CHECK(n == 23);
+  CHECK(n == 24);
   CHECK(ij_parameter_name(n) == NULL);
   for (i = 0; i < n; ++i) {
     const char *name = ij_parameter_name(i);
@@ -390,6 +390,46 @@ static void test_reversal_contraction(void) {
   ij_model_destroy(m);
 }
 
+/* The reversal stiffness through the C ABI: Table 2 with rho = 0.4, a CND step
+ * back at tau/sigma = 0.1 unloads tau at G_gamma0 [rho + (1 - rho) f(0.1)],
+ * f(x) = (1 - exp(-x / tan 29 deg)) / (1 - exp(-1)) (2.1154 MPa/mm, not the
+ * paper's 3.8; tests/python/test_reversal_extension.py checks the same
+ * numbers); a forward step is the paper's bit for bit; the tangent call
+ * leaves ij_step's state bit for bit, its dtau/dgamma close to a difference
+ * quotient of ij_step. */
+static void test_reversal_stiffness(void) {
+  ij_model *m = ij_model_create(), *m0 = ij_model_create();
+  ij_state s, a, b;
+  double dtau = 0, dsig = 0, dtau0 = 0, dsig0 = 0, plus[4], minus[4], D[4], v = -1;
+  const double f = (1.0 - exp(-0.1 / tan(29.0 * 3.14159265358979323846 / 180.0))) / (1.0 - exp(-1.0));
+  const double G_back = 3.8 * (0.4 + 0.6 * f), h = 1e-6;
+  CHECK_CODE(ij_model_set(m, "reversal_stiffness_ratio", 0.4), IJ_OK);
+  CHECK_CODE(ij_model_get(m, "reversal_stiffness_ratio", &v), IJ_OK);
+  CHECK(v == 0.4);
+  CHECK_CODE(ij_model_set(m, "reversal_stiffness_ratio", 0.0), IJ_E_PARAMETER);
+  CHECK(rel_close(G_back, 2.1154, 1e-4));
+  CHECK_CODE(ij_increment(m, 0.5, 5.0, -0.01, 0.0, &dtau, &dsig), IJ_OK);
+  CHECK_CODE(ij_increment(m0, 0.5, 5.0, -0.01, 0.0, &dtau0, &dsig0), IJ_OK);
+  CHECK(rel_close(dtau, -G_back * 0.01, 1e-13) && dsig == dsig0);
+  CHECK_CODE(ij_increment(m, 0.5, 5.0, 0.01, 0.002, &dtau, &dsig), IJ_OK);
+  CHECK_CODE(ij_increment(m0, 0.5, 5.0, 0.01, 0.002, &dtau0, &dsig0), IJ_OK);
+  CHECK(dtau == dtau0 && dsig == dsig0);
+  CHECK_CODE(ij_moduli(m, 0.5, 5.0, plus, minus), IJ_OK);
+  CHECK(rel_close(minus[0], G_back, 1e-14) && plus[0] < 3.8);
+  CHECK_CODE(ij_state_init(m, &s, 0.5, 5.0), IJ_OK);
+  a = b = s;
+  CHECK_CODE(ij_step(m, &a, -0.05, 0.001, 1e-10), IJ_OK);
+  CHECK_CODE(ij_step_tangent(m, &s, -0.05, 0.001, 1e-10, D), IJ_OK);
+  CHECK(memcmp(&a, &s, sizeof a) == 0);
+  CHECK_CODE(ij_step(m, &b, -0.05 + h, 0.001, 1e-10), IJ_OK);
+  s = b;
+  CHECK_CODE(ij_state_init(m, &b, 0.5, 5.0), IJ_OK);
+  CHECK_CODE(ij_step(m, &b, -0.05 - h, 0.001, 1e-10), IJ_OK);
+  CHECK(rel_close(D[0], (s.tau - b.tau) / (2 * h), 1e-4));
+  ij_model_destroy(m);
+  ij_model_destroy(m0);
+}
+
 int main(void) {
   test_parameters();
   test_failures_keep_model();
@@ -402,6 +442,7 @@ int main(void) {
   test_project();
   test_3d();
   test_reversal_contraction();
+  test_reversal_stiffness();
   printf("C ABI: %d checks, %d failures\n", checks, failures);
   return failures == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
 }

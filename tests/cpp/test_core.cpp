@@ -18,7 +18,7 @@ double closed_form(double u, double N = 20.0) { return std::pow(2.0 * N * u / 3.
 void test_parameters() {
   Parameters p;
   CHECK(validate(p) == Status::ok);
-  CHECK(parameter_count == 23);
+  CHECK(parameter_count == 24);
   for (const auto &f : parameter_fields) {
     CHECK(find_parameter(f.name) == &f);
     Parameters q = p;

@@ -37,7 +37,8 @@ void test_off_by_default() {
   // each extension alone switches the model to the extended formulas
   const double Parameters::*fields[] = {&Parameters::dphi_deg, &Parameters::G_gamma0_exponent,
                                         &Parameters::G_gammaf_exponent, &Parameters::line_dilatancy,
-                                        &Parameters::dilatancy_below_line, &Parameters::reversal_contraction};
+                                        &Parameters::dilatancy_below_line, &Parameters::reversal_contraction,
+                                        &Parameters::reversal_stiffness_ratio};
   for (auto f : fields) {
     Parameters q;
     q.*const_cast<double Parameters::*>(f) = 0.1;
@@ -57,7 +58,9 @@ void test_off_by_default() {
       {&Parameters::stress_dilatancy, -0.5, "stress_dilatancy"},
       {&Parameters::dilatancy_below_line, 1.5, "dilatancy_below_line"},
       {&Parameters::reversal_contraction, -0.1, "reversal_contraction"},
-      {&Parameters::reversal_contraction, 1.5, "reversal_contraction"}};
+      {&Parameters::reversal_contraction, 1.5, "reversal_contraction"},
+      {&Parameters::reversal_stiffness_ratio, 0.0, "reversal_stiffness_ratio"},
+      {&Parameters::reversal_stiffness_ratio, 10.5, "reversal_stiffness_ratio"}};
   for (const auto &b : bad) {
     Parameters r;
     r.*(b.f) = b.v;
@@ -412,6 +415,68 @@ void test_reversal_contraction() {
   CHECK(backs_below_tc > 50);  // the walk did step back in the contractant zone
 }
 
+// The reversal stiffness: a step back (dgamma' < 0) unloads tau at
+// G_back = G_gamma0 [rho + (1 - rho) f(x)] instead of the paper's G_gamma0;
+// every other modulus and every forward step (eq. 13's blend of P- included)
+// are the paper's bit for bit. On CND (du = 0) eq. 13 reduces to the gamma
+// column: along a step back in the contractant zone dtau/ds = -G_back(tau /
+// sigma) and dsigma/ds = N_gamma0 (s the distance back), which the
+// integrator must follow to its tolerance (reference: RK4 in 2e4 steps).
+void test_reversal_stiffness() {
+  Parameters q;  // Table 2 with the extension
+  q.reversal_stiffness_ratio = 0.4;
+  Model m, m0;
+  CHECK(m.set(q) == Status::ok && m.extended && m0.set(Parameters{}) == Status::ok);
+  const double rho = q.reversal_stiffness_ratio, sigma = 5.0, t = q.tan_phi(), tc = q.tan_phi_c();
+  const auto f = [&](double x) { return (1.0 - std::exp(-x / t)) / (1.0 - std::exp(-1.0)); };
+  const auto G_back = [&](double x) { return q.G_gamma0 * (rho + (1.0 - rho) * f(x)); };
+  CHECK_CLOSE(G_back(0.0), 1.52, 1e-15, 0);  // 0.4 x 3.8: the softest, at tau = 0
+  for (double o : {1.0, -1.0}) {  // mirror: tau < 0 sheared back with dgamma > 0
+    for (double x : {0.05, 0.5 * tc, 1.5 * tc, 0.9 * t, t}) {
+      const double tau = o * x * sigma;
+      const Vector2 a = increment(m, tau, sigma, -o * 0.01, 0.0), a0 = increment(m0, tau, sigma, -o * 0.01, 0.0);
+      CHECK_CLOSE(a(0), -o * G_back(x) * 0.01, 1e-14, 1e-16);
+      CHECK(a(1) == a0(1));  // the normal column is the paper's
+      // moduli(): P- is a step back's (for tau < 0 the mirror: a step back is dgamma > 0, P+'s column)
+      const ModuliPair P = moduli(m, tau, sigma);
+      CHECK_CLOSE(o > 0 ? P.minus(0, 0) : P.plus(0, 0), G_back(x), 1e-14, 0);
+      for (double du : {-0.003, 0.0, 0.002}) {
+        // forward steps (eq. 13's blend of P- included): the paper's
+        const Vector2 g = increment(m, tau, sigma, o * 0.01, du), g0 = increment(m0, tau, sigma, o * 0.01, du);
+        CHECK(g(0) == g0(0) && g(1) == g0(1));
+      }
+    }
+  }
+  // on the line f = 1: a step back starts at G_gamma0, as the paper's
+  CHECK_CLOSE(increment(m, t * sigma, sigma, -0.01, 0.0)(0), -q.G_gamma0 * 0.01, 1e-15, 0);
+  // the integrator on CND from x = 0.8 tan(phi_c), 0.3 mm back, within the contractant zone
+  for (double o : {1.0, -1.0}) {
+    State s;
+    s.sigma = sigma;
+    s.tau = o * 0.8 * tc * sigma;
+    double T = 0.8 * tc * sigma, S = sigma;  // the reference, oriented
+    const int n = 20000;
+    const double h = 0.3 / n;
+    const auto rate = [&](double tt, double ss) { return -G_back(tt / ss); };
+    for (int k = 0; k < n; ++k) {  // RK4 in s; sigma is linear in s (dsigma/ds = N_gamma0)
+      const double k1 = rate(T, S), k2 = rate(T + 0.5 * h * k1, S + 0.5 * h * q.N_gamma0);
+      const double k3 = rate(T + 0.5 * h * k2, S + 0.5 * h * q.N_gamma0), k4 = rate(T + h * k3, S + h * q.N_gamma0);
+      T += h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
+      S += h * q.N_gamma0;
+    }
+    CHECK(T > 0.0 && T / S < tc);  // stayed in the zone
+    CHECK(step(m, s, -o * 0.3, 0.0, 1e-10) == Status::ok);
+    CHECK_CLOSE(o * s.tau, T, 1e-8, 1e-10);
+    CHECK_CLOSE(s.sigma, S, 1e-9, 1e-12);
+  }
+  // a long step back crosses tau = 0 (rho > 0) and loads the other way at the paper's G_gamma^+
+  State s;
+  s.sigma = sigma;
+  s.tau = 0.5 * sigma;
+  CHECK(step(m, s, -3.0, 0.0, 1e-8) == Status::ok);
+  CHECK(s.tau < 0.0);
+}
+
 }  // namespace
 
 int main() {
@@ -425,5 +490,6 @@ int main() {
   test_batch_route();
   test_kink_located();
   test_reversal_contraction();
+  test_reversal_stiffness();
   return CHECK_REPORT();
 }

@@ -57,9 +57,12 @@ std::vector<Variant> variants() {
   p.reversal_contraction = 0.7;
   v.push_back({"reversal contraction", p});
   p = base_parameters();
+  p.reversal_stiffness_ratio = 0.3;
+  v.push_back({"reversal stiffness", p});
+  p = base_parameters();
   p.dphi_deg = 4.0; p.G_gamma0_exponent = 0.4; p.G_gammaf_exponent = 0.2;
   p.line_dilatancy = 0.45; p.dilatancy_slide = 2.5; p.stress_dilatancy = 0.4; p.dilatancy_below_line = 0.8;
-  p.reversal_contraction = 0.7;
+  p.reversal_contraction = 0.7; p.reversal_stiffness_ratio = 0.3;
   v.push_back({"all together", p});
   return v;
 }

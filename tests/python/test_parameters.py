@@ -13,7 +13,8 @@ CONSTANTS = dict(dilatancy_unload_ratio=3.5, normal_unload_ratio=2.7, stiffness_
                  normal_exponent=1.0 / 3.0)
 # the extensions beyond the paper, off by default (docs/theory.md)
 EXTENSIONS_OFF = dict(dphi_deg=0.0, G_gamma0_exponent=0.0, G_gammaf_exponent=0.0, line_dilatancy=0.0,
-                      dilatancy_slide=1.0, stress_dilatancy=1.0, dilatancy_below_line=0.0, reversal_contraction=0.0)
+                      dilatancy_slide=1.0, stress_dilatancy=1.0, dilatancy_below_line=0.0, reversal_contraction=0.0,
+                      reversal_stiffness_ratio=1.0)
 
 
 def test_defaults_are_table2_and_paper_constants():
@@ -29,7 +30,7 @@ def test_keyword_override_and_dict_and_pickle():
     p = ij.Parameters(phi_deg=30.0, N_u0=25.0)
     assert p.phi_deg == 30.0 and p.N_u0 == 25.0 and p.G_gamma0 == 3.8
     d = p.to_dict()
-    assert d["phi_deg"] == 30.0 and len(d) == 23
+    assert d["phi_deg"] == 30.0 and len(d) == 24
     q = pickle.loads(pickle.dumps(p))
     assert q.to_dict() == d
 

@@ -163,10 +163,11 @@ class ExtendedRates {
     const Dual qg = ag * (ag / n), qu = au * (au / n);
     const Dual wpg = 0.5 * (dg + qg), wmg = 0.5 * (dg - qg);
     const Dual wpu = 0.5 * (du + qu), wmu = 0.5 * (du - qu);
-    f.dtau = P.plus[0][0] * wpg + P.minus[0][0] * wmg + P.plus[0][1] * wpu + P.minus[0][1] * wmu;
+    // ModeFlow::flow_for: a step back, the reversal extensions; at dgamma' = 0 (value unchanged:
+    // wmg = 0) their derivative is the backward side's, as max0's is
+    const Dual &G_minus = dg.v <= 0.0 ? P.G_back : P.minus[0][0];
+    f.dtau = P.plus[0][0] * wpg + G_minus * wmg + P.plus[0][1] * wpu + P.minus[0][1] * wmu;
     Dual N_minus = P.minus[1][0];
-    // ModeFlow::flow_for: a step back, the reversal extension; at dgamma' = 0 (value unchanged:
-    // wmg = 0) its derivative is the backward side's, as max0's is
     if (dg.v <= 0.0 && m_.p.reversal_contraction != 0.0)
       N_minus = N_minus + reversal_contraction_of(m_, md == Mode::contractant ? Zone::contractant : Zone::dilatant);
     const Dual ds_gamma = P.plus[1][0] * wpg + N_minus * wmg;

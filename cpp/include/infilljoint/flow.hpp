@@ -92,9 +92,11 @@ struct ModeFlow {
     const double qg = ag * (ag / n), qu = au * (au / n);
     const double wpg = 0.5 * (dg + qg), wmg = 0.5 * (dg - qg);
     const double wpu = 0.5 * (du + qu), wmu = 0.5 * (du - qu);
-    f.dtau = P.plus(0, 0) * wpg + P.minus(0, 0) * wmg + P.plus(0, 1) * wpu + P.minus(0, 1) * wmu;
+    // a step back: the reversal extensions (moduli.hpp) change G_gamma^- and N_gamma^-
+    const double G_minus = dg < 0.0 ? P.G_back : P.minus(0, 0);
+    f.dtau = P.plus(0, 0) * wpg + G_minus * wmg + P.plus(0, 1) * wpu + P.minus(0, 1) * wmu;
     double N_minus = P.minus(1, 0);
-    if (dg < 0.0 && m.p.reversal_contraction != 0.0)  // a step back: the reversal extension (moduli.hpp)
+    if (dg < 0.0 && m.p.reversal_contraction != 0.0)
       N_minus += reversal_contraction_of(m, md == Mode::contractant ? Zone::contractant : Zone::dilatant);
     const double ds_gamma = P.plus(1, 0) * wpg + N_minus * wmg;
     const double ds_u_reduced = P.plus(1, 1) * wpu + P.minus(1, 1) * wmu;

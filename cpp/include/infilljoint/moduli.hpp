@@ -203,14 +203,17 @@ struct Model {
   Zone zone_of(double x) const noexcept { return zone_of(x, t); }
 };
 
-// P+ and P- of eq. 11, [[G_gamma, G_u], [N_gamma, N_u]].
+// P+ and P- of eq. 11, [[G_gamma, G_u], [N_gamma, N_u]], and the G_gamma^-
+// that a step back reads (reversal_stiffness_ratio; = minus(0, 0) when off).
 struct ModuliPair {
   Matrix2 plus, minus;
+  double G_back = 0.0;
 };
 // The same in scalar T, entry by entry (Eigen's matrices are for double).
 template <class T>
 struct ModuliOf {
   T plus[2][2], minus[2][2];
+  T G_back;
 };
 
 // Oriented moduli of zone z at ratio x. The N_u entries are *reduced*: the
@@ -246,6 +249,10 @@ inline ModuliOf<T> oriented_moduli_of(const Model &m, Zone z, const T &x, const 
   P.plus[0][0] = G_gamma_plus; P.plus[0][1] = p.G_u_max_plus * f; P.plus[1][0] = N_gamma_plus; P.plus[1][1] = Nu;
   P.minus[0][0] = L.G0; P.minus[0][1] = p.G_u_max_minus * f; P.minus[1][0] = N_gamma_minus;
   P.minus[1][1] = p.normal_unload_ratio * Nu;
+  // what a step back reads (reversal_stiffness_ratio rho, below): G_gamma0 [rho + (1 - rho) f(x)]
+  P.G_back = m.p.reversal_stiffness_ratio != 1.0
+                 ? L.G0 * (m.p.reversal_stiffness_ratio + (1.0 - m.p.reversal_stiffness_ratio) * f)
+                 : P.minus[0][0];
   return P;
 }
 inline ModuliPair oriented_moduli(const Model &m, Zone z, double x, const Law &L) noexcept {
@@ -253,6 +260,7 @@ inline ModuliPair oriented_moduli(const Model &m, Zone z, double x, const Law &L
   ModuliPair P;
   P.plus << e.plus[0][0], e.plus[0][1], e.plus[1][0], e.plus[1][1];
   P.minus << e.minus[0][0], e.minus[0][1], e.minus[1][0], e.minus[1][1];
+  P.G_back = e.G_back;
   return P;
 }
 inline ModuliPair oriented_moduli(const Model &m, Zone z, double x) noexcept {
@@ -272,6 +280,16 @@ inline double reversal_contraction_of(const Model &m, Zone z) noexcept {
   return z == Zone::contractant ? p.reversal_contraction * (p.N_gamma0 + p.dilatancy_unload_ratio * p.N_gamma_dil)
                                 : 0.0;
 }
+
+// The shear side of the reversal extension (docs/reference/shear-reversal.md):
+// a step back (dgamma' < 0) unloads tau at ModuliPair::G_back =
+// G_gamma0(sigma) [rho + (1 - rho) f(x)], rho = reversal_stiffness_ratio: at
+// G_gamma0 from the line (f = 1), softening to rho G_gamma0 as tau/sigma
+// falls to 0, where the closure's share (G_u^+- = G_u_max^+- f) has gone
+// (the paper: rho = 1, G_gamma^- = G_gamma0 throughout). As for
+// reversal_contraction_of, only a step back reads it: eq. 13's blend of a
+// forward step with du != 0 keeps the paper's G_gamma^- = G_gamma0, so that
+// every forward path, the calibration's, is unchanged by rho.
 
 // Eq. 13 for moduli P+, P- and increment d:
 //   (dtau, dsigma) = 1/2 (P+ + P-) d + 1/(2|d|) (P+ - P-) (dgamma^2, du^2).
@@ -304,8 +322,9 @@ inline double orientation(double tau, double dgamma) noexcept {
 // For tau < 0 the mirror image: dgamma > 0 there plays the role of dgamma < 0
 // for tau > 0. At tau = 0 the positive orientation is returned.
 // `slide`: the accumulated sliding on the line (the dilatancy extension).
-// With the reversal extension P- is that of a step back (its N_gamma^- in
-// the contractant zone includes reversal_contraction_of).
+// With the reversal extensions P- is that of a step back (its N_gamma^- in
+// the contractant zone includes reversal_contraction_of, its G_gamma^- is
+// G_back; G_back = minus(0, 0) in the result).
 inline ModuliPair moduli(const Model &m, double tau, double sigma, double slide = 0.0) noexcept {
   const double o = tau < 0.0 ? -1.0 : 1.0;
   const Law L = m.law(sigma, slide);
@@ -316,12 +335,14 @@ inline ModuliPair moduli(const Model &m, double tau, double sigma, double slide 
   P.plus(1, 1) *= k;
   P.minus(1, 1) *= k;
   if (m.p.reversal_contraction != 0.0) P.minus(1, 0) += reversal_contraction_of(m, z);  // P- of a step back
+  P.minus(0, 0) = P.G_back;
   if (o > 0) return P;
   // (dtau, dsigma) = diag(o,1) F(diag(o,1) d): swap the gamma columns and
   // flip the off-diagonal signs.
   ModuliPair Q;
   Q.plus << P.minus(0, 0), -P.plus(0, 1), -P.minus(1, 0), P.plus(1, 1);
   Q.minus << P.plus(0, 0), -P.minus(0, 1), -P.plus(1, 0), P.minus(1, 1);
+  Q.G_back = Q.minus(0, 0);
   return Q;
 }
 
@@ -348,6 +369,7 @@ inline Vector2 increment(const Model &m, double tau, double sigma, double dgamma
   P.minus(1, 1) *= k;
   const double dg = o * dgamma;
   if (dg < 0.0 && m.p.reversal_contraction != 0.0) P.minus(1, 0) += reversal_contraction_of(m, z);
+  if (dg < 0.0) P.minus(0, 0) = P.G_back;
   // below the line, forward shear's plastic dilatancy leaves eq. 13 the elastic part du_e = du + D dgamma'
   const double du_e = z == Zone::line ? du : du + L.plastic_dilatancy(x) * std::max(dg, 0.0);
   const Vector2 r = eq13(P, dg, du_e);

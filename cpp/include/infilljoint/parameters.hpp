@@ -50,11 +50,12 @@ struct Parameters {
   double stress_dilatancy = 1.0;    // beta of tan(phi_mob) = tan(phi_cs) + beta d (Taylor: 1)
   double dilatancy_below_line = 0.0;  // b: plastic dilatancy b (x - tan phi(sigma))/beta below the line
   double reversal_contraction = 0.0;  // c_r: step back below phi_c, N_gamma^- = -N_gamma0 + c_r (N_gamma0 + r N_gamma_dil)
+  double reversal_stiffness_ratio = 1.0;  // rho: a step back unloads tau at G_gamma0 [rho + (1 - rho) f(x)]
 
   // True when any extension is on (the model then takes the extended formulas).
   bool extended() const noexcept {
     return dphi_deg != 0.0 || G_gamma0_exponent != 0.0 || G_gammaf_exponent != 0.0 || line_dilatancy != 0.0 ||
-           dilatancy_below_line != 0.0 || reversal_contraction != 0.0;
+           dilatancy_below_line != 0.0 || reversal_contraction != 0.0 || reversal_stiffness_ratio != 1.0;
   }
 
   double tan_phi() const noexcept { return std::tan(phi_deg * pi / 180.0); }
@@ -207,6 +208,9 @@ inline constexpr ParameterField parameter_fields[] = {
     {"reversal_contraction", &Parameters::reversal_contraction, Dimension::none,
      "extension: a step back below phi_c contracts, N_gamma^- from -N_gamma0 (0: off) to ratio * N_gamma_dil (1)",
      closed(0.0, 1.0), closed(0.0, 1.0), 0.0},
+    {"reversal_stiffness_ratio", &Parameters::reversal_stiffness_ratio, Dimension::none,
+     "extension: a step back unloads tau at G_gamma0 [ratio + (1 - ratio) f(x)] (1: off)", open_closed(0.0, 10.0),
+     closed(0.05, 2.0), 0.0},
 };
 inline constexpr std::size_t parameter_count = sizeof(parameter_fields) / sizeof(parameter_fields[0]);
 
