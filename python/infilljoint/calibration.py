@@ -212,12 +212,14 @@ def reversal_parts(src, kind: str = "CND", stiffness: float = 0.0, name: str | N
     parts, each a leg `calibrate` accepts.
 
     The relation has no memory of a turn (docs/reference/shear-reversal.md):
-    its state at a row is the row itself, so each part replayed from its own
-    first row is the leg replayed through the turn. This is how the
-    reversal extension (`reversal_contraction`, and the paper's constant
-    `dilatancy_unload_ratio`, which only a step back reads) is fitted on a CND
-    reversal, e.g. ``calibrate(cnd=[*monotonic, *reversal_parts(f)], extended=True)``.
-    Keep CNL and CNS reversals for validation.
+    its state at a row is the row itself (and the sliding on the line, which
+    each part takes from the one before it, `PathData.stretches`), so each
+    part replayed from its own first row is the leg replayed through the
+    turn. This is how the reversal extensions (`reversal_contraction`,
+    `reversal_stiffness_ratio`, and the paper's constant
+    `dilatancy_unload_ratio`, which only a step back reads) are fitted on a
+    CND reversal, e.g. ``calibrate(cnd=[*monotonic, *reversal_parts(f)], extended=True)``,
+    as `validate` does. Keep CNL and CNS reversals for validation.
 
     Parameters
     ----------
@@ -256,11 +258,7 @@ def reversal_parts(src, kind: str = "CND", stiffness: float = 0.0, name: str | N
     name = name or f"<{kind} reversal>"
     # the leg read as validate reads it (its units and signs checked, the turns found as the lab
     # import finds them, noise within a stretch smoothed), then cut at its turns
-    whole = load_path(src, kind, name=name, stiffness=stiffness, reversal=True)
-    cols = {k: getattr(whole, k) for k in ("gamma", "u", "tau", "sigma")}
-    cuts = [0, *whole.turns, len(whole.gamma) - 1]
-    return [load_path({k: v[a:b + 1] for k, v in cols.items()}, kind, name=f"{name}:{k}", stiffness=stiffness)
-            for k, (a, b) in enumerate(zip(cuts[:-1], cuts[1:]))]
+    return load_path(src, kind, name=name, stiffness=stiffness, reversal=True).stretches()
 
 
 def fit_dataset(data: Dataset, opts: FitOptions) -> CalibrationResult:

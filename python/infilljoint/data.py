@@ -19,8 +19,8 @@ MIN_POINTS = 3
 MONOTONIC_JITTER = 1e-3     # tolerated step back of the control variable, x its span
 MAX_SIGMA_MPA = 200.0       # no direct-shear test on a gouge carries 200 MPa: a file above it is in kPa or Pa
 CHECK_PREFIXES = ("ratecheck",)
-#: legs whose gamma goes back (shear reversal, `dem run`'s reversal_* files): validation
-#: legs, never fitted; read with their stretches (load_path(..., reversal=True))
+#: legs whose gamma goes back (shear reversal, `dem run`'s reversal_* files): read with their
+#: stretches (load_path(..., reversal=True)); validate fits a CND one (PathData.stretches), never the others
 REVERSAL_PREFIX = "reversal"
 
 
@@ -138,6 +138,25 @@ class PathData:
             pos = np.clip(np.searchsorted(s[idx], np.linspace(0.0, s[-1], max_points)), 0, len(idx) - 1)
             idx = np.unique(np.concatenate(([0], idx[pos], self.turns, [len(s) - 1]))).astype(int)
         return self._take(idx)
+
+    def stretches(self) -> list:
+        """A reversal leg's monotonic stretches, each a leg of its own, in
+        order: named ``NAME:k`` (k = 0, 1, ...), consecutive ones sharing the
+        turning row, each after the first continuing from the one before it
+        (`parent`: a replay starts from the internal state the relation
+        reached there), the weight and the seed spread kept. [self] for a
+        monotonic leg."""
+        if not self.turns:
+            return [self]
+        cuts = [0, *self.turns, len(self) - 1]
+        out = []
+        for k, (a, b) in enumerate(zip(cuts[:-1], cuts[1:])):
+            idx = np.arange(a, b + 1)
+            parent = self.parent if k == 0 else (out[-1], float(out[-1].control[-1]))
+            out.append(PathData(f"{self.name}:{k}", self.kind, self.gamma[idx], self.u[idx], self.tau[idx],
+                                self.sigma[idx], self.stiffness, self.info, parent, self.weight,
+                                None if self.spread is None else self.spread.take(idx)))
+        return out
 
     def _take(self, idx) -> "PathData":
         """The rows idx (increasing) of this leg, its turning rows renumbered."""
@@ -457,8 +476,8 @@ def load_dataset(data_dir, include_checks: bool = False, notes: list | None = No
     index.json (see read_index) or, without one, from the file names (ctd_*,
     cnd_*, cnl_*, cns_*). Files named ratecheck* (rate-convergence repeats)
     are not used unless include_checks, reversal* (shear reversals, listed in
-    index.json) unless `reversal` (then read with their stretches, `turns`:
-    validation legs, never fitted); each CSV file not used is named in
+    index.json) unless `reversal` (then read with their stretches, `turns`);
+    each CSV file not used is named in
     `notes` (if given) with the reason. Raises Refusal / ValueError naming
     the file for a bad folder, entry or leg."""
     data_dir = Path(data_dir)

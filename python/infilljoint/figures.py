@@ -33,8 +33,11 @@ TITLE = {"CND": "CND (constant normal displacement)", "CTD": "CTD (normal loadin
 
 
 def leg_label(p, note: str = "") -> str:
-    """`stem: sigma0 X MPa[, K Y MPa/mm][, note]`, 3 significant digits."""
-    lab = f"{Path(p.name).stem}: sigma0 {sigma0_of(p):.3g} MPa"
+    """`stem: sigma0 X MPa[, K Y MPa/mm][, note]`, 3 significant digits; a
+    reversal leg's stretch (`PathData.stretches`, NAME:k) as `stem stretch k`."""
+    head, sep, k = str(p.name).rpartition(":")
+    stem = f"{Path(head).stem} stretch {k}" if sep and k.isdigit() else Path(p.name).stem
+    lab = f"{stem}: sigma0 {sigma0_of(p):.3g} MPa"
     if p.kind == "CNS":
         lab += f", K {p.stiffness:.3g} MPa/mm"
     return lab + (f", {note}" if note else "")

@@ -5,7 +5,8 @@
    giving each file's kind CTD/CND/CNL/CNS, sigma0, K, history),
 2. calibrates on the CND and CTD legs and on part of the CNL shears (by
    default the lowest and the highest sigma0, as the paper's Fig. 8 reads the
-   friction angle from two CNL shears),
+   friction angle from two CNL shears), and on a CND shear reversal
+   (reversal_cnd_*, its stretches as CND legs) where the folder has one,
 3. predicts the other CNL shears and every CNS shear with the calibrated
    parameters, no further fitting, and reports per path the RMS error of
    tau(gamma) and u(gamma) (CNL) or tau(gamma) and sigma(gamma) (CNS),
@@ -14,7 +15,7 @@
    0.21, 0.35, 0.58 mm; macroscopic friction angle; contractant-dilatant
    transition angle; initial CND slopes; no peak under CNL),
 5. draws Figs. 14-17 in the paper's style (data solid, relation dotted),
-6. predicts the shear reversal legs (reversal_*, never fitted) like the
+6. predicts the CNL and CNS shear reversal legs (never fitted) like the
    other validation legs, and measures on each the reversal figures of the
    data and of every model (infilljoint.reversal), drawn in Fig. 18.
 
@@ -435,9 +436,14 @@ def run_validation(data_dir, out, *, cnl_calibration=None, extended=False,  # no
     t0 = time.time()
     out = Path(out)
     paths = load_dataset(data_dir, reversal=True)
-    rev = [p for p in paths if p.turns]        # shear reversals: validation legs, never fitted
+    rev = [p for p in paths if p.turns]        # shear reversals
     paths = [p for p in paths if not p.turns]
     cal, val = split(paths, cnl_calibration)
+    # a CND reversal is fitted, its stretches as CND legs: the reversal extensions are read by a step
+    # back only, and with du = 0 it measures G_gamma^- and N_gamma^- directly; the CNL and CNS
+    # reversals are validation legs, never fitted
+    cal["cnd"] += [q for p in rev if p.kind == "CND" for q in p.stretches()]
+    rev = [p for p in rev if p.kind != "CND"]
     val += rev
     if not val:
         raise Refusal(f"{data_dir}: no validation legs: every leg is a calibration leg (validation predicts CNL "

@@ -1,9 +1,13 @@
-"""The reversal extension `reversal_contraction` (c_r, docs/reference/shear-reversal.md):
-a step back in the contractant zone (tau/sigma < tan phi_c) contracts,
-N_gamma^- = -N_gamma0 + c_r (N_gamma0 + r N_gamma_dil), instead of the paper's
--N_gamma0 (which dilates the joint). Reference values written out from
-that formula and eq. 13, not from the solver; the C ABI test
-(tests/c/test_c_abi.c, test_reversal_contraction) checks the same numbers."""
+"""The reversal extensions (docs/reference/shear-reversal.md).
+
+`reversal_contraction` (c_r): a step back in the contractant zone (tau/sigma
+< tan phi_c) contracts, N_gamma^- = -N_gamma0 + c_r (N_gamma0 + r
+N_gamma_dil), instead of the paper's -N_gamma0 (which dilates the joint).
+`reversal_stiffness_ratio` (rho): a step back unloads tau at G_gamma0 [rho +
+(1 - rho) f(x)] instead of the paper's G_gamma0. Reference values written
+out from those formulas and eq. 13, not from the solver; the C ABI test
+(tests/c/test_c_abi.c, test_reversal_contraction, test_reversal_stiffness)
+checks the same numbers."""
 from __future__ import annotations
 
 import math
@@ -129,3 +133,120 @@ def test_reversal_parts_refuses_a_bad_part():
     a = np.array([[0.0, 0.0, 0.0, 5.0], [0.1, 0.0, 0.3, 5.1], [0.2, 0.0, np.nan, 5.2], [0.1, 0.0, 0.2, 5.0]])
     with pytest.raises(ValueError, match="non-finite"):
         ij.calibration.reversal_parts(a, name="leg")
+
+
+# ------------------------------------------------------ reversal_stiffness_ratio
+
+RHO = 0.4
+TAN_PHI = math.tan(math.radians(29.0))  # Table 2
+
+
+def _f(x):
+    """f(x) of eqs. 22-23: 0 at x = 0, 1 on the line x = tan(phi)."""
+    return (1.0 - math.exp(-x / TAN_PHI)) / (1.0 - math.exp(-1.0))
+
+
+def _G_back(x, rho=RHO):
+    return 3.8 * (rho + (1.0 - rho) * _f(x))
+
+
+def test_reversal_stiffness_off_by_default_and_bounded():
+    assert ij.Parameters().reversal_stiffness_ratio == 1.0
+    row = ij.paramtable.TABLE["reversal_stiffness_ratio"]
+    assert row["unit"] == "-" and row["default"] == 1.0
+    for bad in (0.0, -0.5, 10.5, float("nan")):
+        with pytest.raises(ValueError, match="reversal_stiffness_ratio"):
+            ij.Parameters(reversal_stiffness_ratio=bad)
+
+
+def test_step_back_unloads_tau_at_G_back():
+    """Table 2, rho = 0.4: a CND step back at tau/sigma = 0.1 unloads tau at
+    3.8 (0.4 + 0.6 f(0.1)) = 2.1154 MPa/mm, at x = 0.4 faster, from the line
+    at G_gamma0 itself; its normal column, and every forward step (eq. 13's
+    blend of P- included), are the paper's bit for bit."""
+    P0, P = ij.Parameters(), ij.Parameters(reversal_stiffness_ratio=RHO)
+    assert _G_back(0.1) == pytest.approx(2.1154, abs=1e-4)
+    for tau in (0.5, 2.0, 5.0 * P.tan_phi):
+        dtau, dsig = ij.increment(P, tau, 5.0, -0.01, 0.0)
+        assert dtau == pytest.approx(-_G_back(tau / 5.0) * 0.01, rel=1e-13)
+        assert dsig == ij.increment(P0, tau, 5.0, -0.01, 0.0)[1]
+        Pp, Pm = ij.moduli(P, tau, 5.0)
+        assert Pm[0, 0] == pytest.approx(_G_back(tau / 5.0), rel=1e-14)
+        # the mirror: tau < 0 sheared back with dgamma > 0
+        assert ij.increment(P, -tau, 5.0, 0.01, 0.0)[0] == pytest.approx(-dtau, rel=1e-15)
+    assert _G_back(P.tan_phi) == pytest.approx(3.8, rel=1e-15)
+    for tau, dg, du in [(0.5, 0.01, 0.0), (0.5, 0.01, -0.002), (2.0, 0.01, 0.003), (2.0, 0.0, 0.002)]:
+        assert tuple(ij.increment(P, tau, 5.0, dg, du)) == tuple(ij.increment(P0, tau, 5.0, dg, du))
+
+
+def test_cnl_reversal_unloads_softer_as_tau_falls():
+    """CNL at 5 MPa to 2 mm and 1 mm back: the forward leg is the paper's bit
+    for bit; on the way back the extension's tau falls more slowly than the
+    paper's once tau/sigma has dropped (rho < 1) and never faster, and the
+    path's first rate back is eq. 13's with the step back's moduli and du
+    chosen to hold sigma."""
+    P0, P = ij.Parameters(), ij.Parameters(reversal_stiffness_ratio=RHO)
+    legs = [ij.CTD(sigma=5.0), ij.CNL(gamma=2.0)]
+    top, top0 = ij.drive(P, legs).final, ij.drive(P0, legs).final
+    assert (top.tau, top.sigma, top.u) == (top0.tau, top0.sigma, top0.u)
+    back = ij.drive(P, [ij.CNL(gamma=1.0)], start=top, points=100, tol=1e-9)
+    back0 = ij.drive(P0, [ij.CNL(gamma=1.0)], start=top0, points=100, tol=1e-9)
+    assert np.all(back.tau[1:] >= back0.tau[1:] - 1e-9)
+    assert back.tau[-1] > back0.tau[-1] + 0.1
+    Pp, Pm = ij.moduli(P, top.tau, top.sigma)
+    lo, hi = -1.0, 1.0                                      # du per mm back: dsigma(du) = 0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _eq13(Pp, Pm, -1.0, mid)[1] < 0 else (lo, mid)
+    du = 0.5 * (lo + hi)
+    path_dtau = (back.tau[1] - back.tau[0]) / (back.gamma[0] - back.gamma[1])
+    assert path_dtau == pytest.approx(_eq13(Pp, Pm, -1.0, du)[0], rel=2e-2)
+
+
+def test_reversal_stiffness_3d_along_one_axis_is_2d():
+    P = ij.Parameters(reversal_stiffness_ratio=0.3, reversal_contraction=0.5)
+    a = ij.Joint(P, tau=1.2, sigma=3.0)
+    b = ij.Joint3D(P, tau=(1.2, 0.0), sigma=3.0)
+    for dg, du in [(-0.05, 0.0), (-0.05, 0.002), (-0.4, -0.001), (0.07, 0.0)]:
+        a.step(dg, du, tol=1e-9)
+        b.step(dg, 0.0, du, tol=1e-9)
+        assert (b.tau1, b.tau2, b.sigma, b.u) == (a.tau, 0.0, a.sigma, a.u)
+
+
+def test_calibration_recovers_rho_from_a_cnd_reversal():
+    """A CND reversal made with rho = 0.4 (0 -> 0.5 -> 0.1 mm from 5 MPa),
+    split at its turn: rho comes back to 1e-4; the forward part alone
+    cannot see it."""
+    made = ij.Parameters(reversal_stiffness_ratio=RHO)
+    r = ij.drive(made, [ij.CTD(sigma=5.0), ij.CND(gamma=0.5), ij.CND(gamma=0.1)], points=20)
+    parts = ij.calibration.reversal_parts(np.column_stack([r.gamma, r.u, r.tau, r.sigma])[20:])
+    fit = ij.calibrate(cnd=parts, free=["reversal_stiffness_ratio"], start={"reversal_stiffness_ratio": 0.8},
+                       guess=False)
+    assert fit.success and fit.determined == ["reversal_stiffness_ratio"]
+    assert fit.parameters.reversal_stiffness_ratio == pytest.approx(RHO, rel=1e-4)
+    with pytest.raises(ValueError, match="determine none"):
+        ij.calibrate(cnd=parts[:1], free=["reversal_stiffness_ratio"], start={"reversal_stiffness_ratio": 0.8},
+                     guess=False)
+
+
+def test_stretches_chain_their_history_and_keep_the_spread():
+    """`PathData.stretches`: NAME:k parts sharing the turning rows, each after
+    the first continuing from the one before (its parent and the gamma of the
+    turn), the seed spread cut with the rows; the figures label them by number."""
+    from infilljoint.data import SeedSpread, load_path
+    from infilljoint.figures import leg_label
+
+    r = ij.drive(ij.Parameters(), [ij.CTD(sigma=5.0), ij.CND(gamma=0.5), ij.CND(gamma=0.1), ij.CND(gamma=0.4)],
+                 points=20)
+    leg = load_path(np.column_stack([r.gamma, r.u, r.tau, r.sigma])[20:], "CND", name="d/reversal_cnd_5.csv",
+                    reversal=True)
+    leg.spread = SeedSpread.of_std({"tau": np.arange(len(leg), dtype=float)}, {"tau": leg.tau}, "band")
+    parts = leg.stretches()
+    assert [q.name for q in parts] == [f"d/reversal_cnd_5.csv:{k}" for k in range(3)]
+    assert [len(q) for q in parts] == [21, 21, 21] and all(not q.turns for q in parts)
+    assert parts[0].parent is None
+    for a, b in zip(parts[:-1], parts[1:]):
+        assert b.parent[0] is a and b.parent[1] == a.gamma[-1] == b.gamma[0]
+    assert parts[1].spread.std["tau"].tolist() == list(range(20, 41))
+    assert leg_label(parts[2]).startswith("reversal_cnd_5 stretch 2: sigma0 ")   # its own first row's
+    assert leg_label(leg).startswith("reversal_cnd_5: sigma0")

@@ -189,11 +189,15 @@ def exact(tmp_path_factory):
 
 def test_the_relation_predicts_its_own_reversal_legs_and_coulomb_does_not(exact):
     d, s = exact
-    rev = {"reversal_cnd_5MPa.csv", "reversal_cnl_5MPa.csv", "reversal_cns_5MPa_K10.csv"}
-    assert not rev & {f for v in s["calibration_paths"].values() for f in v}      # never fitted
+    rev = {"reversal_cnl_5MPa.csv", "reversal_cns_5MPa_K10.csv"}
+    fitted = {f for v in s["calibration_paths"].values() for f in v}
+    assert not rev & fitted                                                       # never fitted
+    # the CND reversal is fitted, as its three stretches (CND legs)
+    assert {f"reversal_cnd_5MPa.csv:{k}" for k in range(3)} <= set(s["calibration_paths"]["cnd"])
+    assert "reversal_cnd_5MPa.csv" not in s["validation_paths"]
     assert rev <= set(s["validation_paths"])
     rows = [r for r in s["comparison"] if r["path"] in rev]
-    assert {r["path"] for r in rows} == rev and len(rows) == 6
+    assert {r["path"] for r in rows} == rev and len(rows) == 4
     for r in rows:
         assert r["paper"] < 1e-5, r          # the relation along its own path: the fit's and solver's error
         assert r["coulomb"] > 0.05, r
