@@ -184,6 +184,24 @@ void interface_hosts(const JointModel &proto) {
              u2.s.shear_force_.y() == 0.0 && u2.s.shear_force_.z() == 0.0;
   }
   check(same2d, "run(2, ...) (UDEC) = run(3, ...) for a shear along x; the force stays on the axis");
+  // an extension reaches the relation by its property: with reversal_stiffness_ratio = 0.3 the
+  // forward CND shear is the paper's (to the integrator's tolerance: an extended model takes the
+  // scalar integrator, not the paper's explicit fast path), the shear back unloads more slowly
+  {
+    Contact a(proto, A, 5e6 * A, DVect3(0, 0, 0)), b(proto, A, 5e6 * A, DVect3(0, 0, 0));
+    set(*b.model, "reversal_stiffness_ratio", 0.3);
+    for (Contact *c : {&a, &b}) c->model->initialize(3, &c->s);  // as 3DEC does before it cycles
+    double forward_gap = 0.0, tau_turn = 0.0;
+    for (int k = 0; k < 250; ++k) {
+      const DVect3 ds(k < 200 ? 1e-5 : -1e-5, 0, 0);  // 2 mm forward, 0.5 mm back (SI)
+      a.run(ds, 0.0);
+      b.run(ds, 0.0);
+      if (k < 200) forward_gap = std::max(forward_gap, std::fabs(a.tau() - b.tau()) + std::fabs(a.sigma() - b.sigma()));
+      if (k == 199) tau_turn = a.tau();
+    }
+    check(tau_turn > 1e6 && forward_gap < 1e-9 * tau_turn && b.tau() > a.tau() + 0.01 * tau_turn,
+          "reversal_stiffness_ratio 0.3 by property: forward shear the paper's, the way back softer");
+  }
   // isBonded: never (no tension, no cohesion), closed or open
   {
     Contact b(proto, A, 1e4, DVect3(0, 0, 0));
