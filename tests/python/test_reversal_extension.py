@@ -28,6 +28,17 @@ def _eq13(Pp, Pm, dgamma, du):
     return 0.5 * (Pp + Pm) @ d + (Pp - Pm) @ (d * d) / (2.0 * n)
 
 
+def _cnl_du_back(p, state) -> float:
+    """du per mm of a step back that holds sigma (CNL) in eq. 13 with the moduli at `state`
+    (bisection of dsigma(du) = 0)."""
+    Pp, Pm = ij.moduli(p, state.tau, state.sigma)
+    lo, hi = -1.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _eq13(Pp, Pm, -1.0, mid)[1] < 0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
 def test_off_by_default_and_bounded():
     assert ij.Parameters().reversal_contraction == 0.0
     row = ij.paramtable.TABLE["reversal_contraction"]
@@ -83,11 +94,7 @@ def test_cnl_step_back_closes_at_the_rate_of_eq13():
         back = ij.drive(p, [ij.CNL(gamma=0.05)], start=top, points=100)
         assert top.tau / top.sigma < p.tan_phi_c and np.all(back.tau > 0)
         Pp, Pm = ij.moduli(p, top.tau, top.sigma)
-        lo, hi = -1.0, 1.0                                      # du per mm back: dsigma(du) = 0
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if _eq13(Pp, Pm, -1.0, mid)[1] < 0 else (lo, mid)
-        du = 0.5 * (lo + hi)
+        du = _cnl_du_back(p, top)
         path_du = (back.u[1] - back.u[0]) / (back.gamma[0] - back.gamma[1])
         path_dtau = (back.tau[1] - back.tau[0]) / (back.gamma[0] - back.gamma[1])
         assert path_du == pytest.approx(du, rel=5e-3, abs=1e-5)
@@ -97,11 +104,15 @@ def test_cnl_step_back_closes_at_the_rate_of_eq13():
     assert rates["extension"][0] > 0.1 and rates["extension"][1] > 0.01  # the extension closes
 
 
-def test_3d_reversal_along_one_axis_is_2d():
-    P = ij.Parameters(reversal_contraction=0.8)
-    a = ij.Joint(P, tau=0.4, sigma=3.0)
-    b = ij.Joint3D(P, tau=(0.4, 0.0), sigma=3.0)
-    for dg, du in [(-0.05, 0.0), (-0.05, 0.002), (-0.1, -0.001), (0.07, 0.0)]:
+@pytest.mark.parametrize(("fields", "tau0", "back"), [
+    ({"reversal_contraction": 0.8}, 0.4, -0.1),
+    ({"reversal_stiffness_ratio": 0.3, "reversal_contraction": 0.5}, 1.2, -0.4),
+])
+def test_3d_reversal_along_one_axis_is_2d(fields, tau0, back):
+    P = ij.Parameters(**fields)
+    a = ij.Joint(P, tau=tau0, sigma=3.0)
+    b = ij.Joint3D(P, tau=(tau0, 0.0), sigma=3.0)
+    for dg, du in [(-0.05, 0.0), (-0.05, 0.002), (back, -0.001), (0.07, 0.0)]:
         a.step(dg, du, tol=1e-9)
         b.step(dg, 0.0, du, tol=1e-9)
         assert (b.tau1, b.tau2, b.sigma, b.u) == (a.tau, 0.0, a.sigma, a.u)
@@ -194,23 +205,9 @@ def test_cnl_reversal_unloads_softer_as_tau_falls():
     assert np.all(back.tau[1:] >= back0.tau[1:] - 1e-9)
     assert back.tau[-1] > back0.tau[-1] + 0.1
     Pp, Pm = ij.moduli(P, top.tau, top.sigma)
-    lo, hi = -1.0, 1.0                                      # du per mm back: dsigma(du) = 0
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if _eq13(Pp, Pm, -1.0, mid)[1] < 0 else (lo, mid)
-    du = 0.5 * (lo + hi)
+    du = _cnl_du_back(P, top)
     path_dtau = (back.tau[1] - back.tau[0]) / (back.gamma[0] - back.gamma[1])
     assert path_dtau == pytest.approx(_eq13(Pp, Pm, -1.0, du)[0], rel=2e-2)
-
-
-def test_reversal_stiffness_3d_along_one_axis_is_2d():
-    P = ij.Parameters(reversal_stiffness_ratio=0.3, reversal_contraction=0.5)
-    a = ij.Joint(P, tau=1.2, sigma=3.0)
-    b = ij.Joint3D(P, tau=(1.2, 0.0), sigma=3.0)
-    for dg, du in [(-0.05, 0.0), (-0.05, 0.002), (-0.4, -0.001), (0.07, 0.0)]:
-        a.step(dg, du, tol=1e-9)
-        b.step(dg, 0.0, du, tol=1e-9)
-        assert (b.tau1, b.tau2, b.sigma, b.u) == (a.tau, 0.0, a.sigma, a.u)
 
 
 def test_calibration_recovers_rho_from_a_cnd_reversal():
