@@ -74,6 +74,8 @@ def test_two_seeds_on_two_workers_resume_and_keep_their_folders(fake, tmp_path, 
         assert _ensemble(out, "--seeds", "1-2", "--scheduler", cluster.scheduler_address) == 0
     calls = fake.read_text()
     assert str(out / "seed2") in calls and str(out / "seed1") not in calls
+    printed = capsys.readouterr().out   # counted among this run's seeds, not with the kept seed 1
+    assert "[seed 1] finished earlier" in printed and "[seed 2] done" in printed and "(1/1)" in printed
     assert json.loads((out / "metadata.json").read_text())["scheduler"].startswith("tcp://")
     # another deck into the same ensemble: refused before any work, in one line
     fake.unlink()

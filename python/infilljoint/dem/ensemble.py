@@ -276,6 +276,11 @@ def _client(scheduler: str | None, workers: int):
         cluster.close()
 
 
+def _finished(results: dict, futures: dict) -> int:
+    """How many of this run's seeds have finished (results also holds the seeds kept from before)."""
+    return sum(s in results for s in futures.values())
+
+
 def run_seeds(client, out: Path, todo: list, np_procs: int, jobs: int, results: dict) -> None:
     """Submits one task per seed in todo and waits, with a progress line per
     finished seed and, every PROGRESS_S, one for the running ones; results[seed]
@@ -301,11 +306,11 @@ def run_seeds(client, out: Path, todo: list, np_procs: int, jobs: int, results: 
                 r = results[s]
                 state = "done" if r.get("rc") == 0 else f"FAILED (exit {r.get('rc')}{', ' + r['error'] if 'error' in r else ''}; see {out / 'logs' / f'seed{s}.log'})"
                 print(f"[seed {s}] {state}" + (f" in {r['wall_s']:.0f} s on {r['host']}" if "wall_s" in r else "")
-                      + f" ({len(results)}/{len(futures)})", flush=True)
+                      + f" ({_finished(results, futures)}/{len(futures)})", flush=True)
             if not done:
                 running = ", ".join(f"seed {futures[f]}: {_last_progress(out / 'logs' / f'seed{futures[f]}.log')}"
                                     for f in sorted(pending, key=lambda f: futures[f]))
-                print(f"[ensemble] {len(results)}/{len(futures)} finished; {running}", flush=True)
+                print(f"[ensemble] {_finished(results, futures)}/{len(futures)} finished; {running}", flush=True)
     except BaseException:
         event.set()                                   # every task ends its seed run ...
         with contextlib.suppress(Exception):
