@@ -203,8 +203,15 @@ struct Model {
   Zone zone_of(double x) const noexcept { return zone_of(x, t); }
 };
 
-// P+ and P- of eq. 11, [[G_gamma, G_u], [N_gamma, N_u]], and the G_gamma^-
-// that a step back reads (reversal_stiffness_ratio; = minus(0, 0) when off).
+// P+ and P- of eq. 11, [[G_gamma, G_u], [N_gamma, N_u]], and G_back, the
+// G_gamma^- that a step back (dgamma' < 0) reads: with the reversal
+// extension (docs/reference/shear-reversal.md) G_gamma0(sigma) [rho + (1 -
+// rho) f(x)], rho = reversal_stiffness_ratio, at G_gamma0 from the line (f =
+// 1) and softer as tau/sigma falls, as the closure's share of the step back
+// (G_u^+- = G_u_max^+- f) does; minus(0, 0) = G_gamma0 when off (rho = 1).
+// As for reversal_contraction_of, only a step back reads it: eq. 13's blend
+// of a forward step with du != 0 keeps G_gamma0, so that every forward path,
+// the calibration's too, is unchanged by rho.
 struct ModuliPair {
   Matrix2 plus, minus;
   double G_back = 0.0;
@@ -249,7 +256,7 @@ inline ModuliOf<T> oriented_moduli_of(const Model &m, Zone z, const T &x, const 
   P.plus[0][0] = G_gamma_plus; P.plus[0][1] = p.G_u_max_plus * f; P.plus[1][0] = N_gamma_plus; P.plus[1][1] = Nu;
   P.minus[0][0] = L.G0; P.minus[0][1] = p.G_u_max_minus * f; P.minus[1][0] = N_gamma_minus;
   P.minus[1][1] = p.normal_unload_ratio * Nu;
-  // what a step back reads (reversal_stiffness_ratio rho, below): G_gamma0 [rho + (1 - rho) f(x)]
+  // what a step back reads (ModuliPair::G_back)
   P.G_back = m.p.reversal_stiffness_ratio != 1.0
                  ? L.G0 * (m.p.reversal_stiffness_ratio + (1.0 - m.p.reversal_stiffness_ratio) * f)
                  : P.minus[0][0];
@@ -280,16 +287,6 @@ inline double reversal_contraction_of(const Model &m, Zone z) noexcept {
   return z == Zone::contractant ? p.reversal_contraction * (p.N_gamma0 + p.dilatancy_unload_ratio * p.N_gamma_dil)
                                 : 0.0;
 }
-
-// The shear side of the reversal extension (docs/reference/shear-reversal.md):
-// a step back (dgamma' < 0) unloads tau at ModuliPair::G_back =
-// G_gamma0(sigma) [rho + (1 - rho) f(x)], rho = reversal_stiffness_ratio: at
-// G_gamma0 from the line (f = 1), softening to rho G_gamma0 as tau/sigma
-// falls to 0, where the closure's share (G_u^+- = G_u_max^+- f) has gone
-// (the paper: rho = 1, G_gamma^- = G_gamma0 throughout). As for
-// reversal_contraction_of, only a step back reads it: eq. 13's blend of a
-// forward step with du != 0 keeps the paper's G_gamma^- = G_gamma0, so that
-// every forward path, the calibration's, is unchanged by rho.
 
 // Eq. 13 for moduli P+, P- and increment d:
 //   (dtau, dsigma) = 1/2 (P+ + P-) d + 1/(2|d|) (P+ - P-) (dgamma^2, du^2).
