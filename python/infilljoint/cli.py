@@ -191,7 +191,8 @@ def cmd_validate(a) -> int:
     Says first which legs it holds out (CNL at sigma0 other than the lowest
     and highest, unless --cnl-calibration; every CNS leg; the CNL and CNS
     shear reversal legs, reversal_*, whose reversal figures it prints too;
-    a CND reversal is fitted, as its stretches). With --synthetic
+    with --extended the extended relation also fits a CND reversal, as its
+    stretches). With --synthetic
     the data folder is first written from the relation itself: into
     DATA_DIR if given (a new or empty folder), else OUT/synthetic_data.
     Exit 1 if an optimizer did not converge."""

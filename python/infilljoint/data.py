@@ -20,7 +20,8 @@ MONOTONIC_JITTER = 1e-3     # tolerated step back of the control variable, x its
 MAX_SIGMA_MPA = 200.0       # no direct-shear test on a gouge carries 200 MPa: a file above it is in kPa or Pa
 CHECK_PREFIXES = ("ratecheck",)
 #: legs whose gamma goes back (shear reversal, `dem run`'s reversal_* files): read with their
-#: stretches (load_path(..., reversal=True)); validate fits a CND one (PathData.stretches), never the others
+#: stretches (load_path(..., reversal=True)); validate --extended fits a CND one (PathData.stretches) for the
+#: extended relation, never the others
 REVERSAL_PREFIX = "reversal"
 
 

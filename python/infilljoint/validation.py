@@ -5,8 +5,9 @@
    giving each file's kind CTD/CND/CNL/CNS, sigma0, K, history),
 2. calibrates on the CND and CTD legs and on part of the CNL shears (by
    default the lowest and the highest sigma0, as the paper's Fig. 8 reads the
-   friction angle from two CNL shears), and on a CND shear reversal
-   (reversal_cnd_*, its stretches as CND legs) where the folder has one,
+   friction angle from two CNL shears); the extended relation also on a CND
+   shear reversal (reversal_cnd_*, its stretches as CND legs) where the
+   folder has one,
 3. predicts the other CNL shears and every CNS shear with the calibrated
    parameters, no further fitting, and reports per path the RMS error of
    tau(gamma) and u(gamma) (CNL) or tau(gamma) and sigma(gamma) (CNS),
@@ -418,31 +419,20 @@ def _worst(table: list) -> float:
     return max((w if math.isfinite(w) else float("inf")) for w in ws) if ws else float("nan")
 
 
-def run_validation(data_dir, out, *, cnl_calibration=None, extended=False,  # noqa: PLR0913  (validate's options)
-                   free=None, hold=None, fix_constants=True, tol=1e-6, max_points=60, figures=True, start=None,
-                   log=None, spread_with=None) -> dict:
-    """Calibrate on the calibration legs of data_dir, predict the validation
-    legs, compare with the paper's DEM, write figures, JSON and Markdown to
-    `out`. Models, side by side: the paper's relation (always), the extended
-    relation (extended=True: fitted from the paper's optimum with the
-    extensions freed) and the Coulomb-slip joint (always; coulomb.py), all
-    fitted to the same calibration legs by the same least squares. The
-    figures show the extended relation when fitted, else the paper's.
-    Summary keys: fit/validation_paper, fit_extended/validation_extended,
-    coulomb/validation_coulomb, each validation_*_worst, and comparison;
-    `converged` is False if an optimizer did not converge. `log` (a
-    callable taking a line) is told which legs are held out, before the fit.
-    Raises Refusal when no leg is left for validation."""
-    t0 = time.time()
-    out = Path(out)
+def _legs(data_dir, cnl_calibration, extended: bool, log) -> tuple:
+    """The legs of data_dir as run_validation uses them: (monotonic legs, calibration legs by
+    kind, validation legs, the reversal legs validated, the CND reversal's stretches that the
+    extended relation also fits); `log` is told which legs are held out and which fitted."""
     paths = load_dataset(data_dir, reversal=True)
     rev = [p for p in paths if p.turns]        # shear reversals
     paths = [p for p in paths if not p.turns]
     cal, val = split(paths, cnl_calibration)
-    # a CND reversal is fitted, its stretches as CND legs: the reversal extensions are read by a step
-    # back only, and with du = 0 it measures G_gamma^- and N_gamma^- directly; the CNL and CNS
-    # reversals are validation legs, never fitted
-    cal["cnd"] += [q for p in rev if p.kind == "CND" for q in p.stretches()]
+    # a CND reversal (its stretches as CND legs) is fitted by the extended relation only: its reversal
+    # extensions are parameters only a step back reads, and with du = 0 the leg measures G_gamma^- and
+    # N_gamma^- directly; the paper's relation and the Coulomb-slip joint have no such parameter (fitted
+    # on it, their forward fit gives way: the paper's worst error on the 4-seed ensemble rose from 0.29
+    # to 0.43). The CNL and CNS reversals are validation legs, never fitted.
+    rev_cal = [q for p in rev if p.kind == "CND" for q in p.stretches()]
     rev = [p for p in rev if p.kind != "CND"]
     val += rev
     if not val:
@@ -451,6 +441,33 @@ def run_validation(data_dir, out, *, cnl_calibration=None, extended=False,  # no
     if log is not None:
         log("held out for validation (not fitted): " + ", ".join(Path(p.name).name for p in val))
         log("calibration legs: " + ", ".join(Path(p.name).name for k in ("cnd", "ctd", "cnl") for p in cal[k]))
+        if rev_cal:
+            log(("fitted by the extended relation only: " if extended else
+                 "not used (only the extended relation, --extended, fits a CND reversal): ")
+                + ", ".join(Path(p.name).name for p in rev_cal))
+    return paths, cal, val, rev, rev_cal
+
+
+def run_validation(data_dir, out, *, cnl_calibration=None, extended=False,  # noqa: PLR0913  (validate's options)
+                   free=None, hold=None, fix_constants=True, tol=1e-6, max_points=60, figures=True, start=None,
+                   log=None, spread_with=None) -> dict:
+    """Calibrate on the calibration legs of data_dir, predict the validation
+    legs, compare with the paper's DEM, write figures, JSON and Markdown to
+    `out`. Models, side by side: the paper's relation (always), the extended
+    relation (extended=True: fitted from the paper's optimum with the
+    extensions freed) and the Coulomb-slip joint (always; coulomb.py), all
+    fitted to the same calibration legs by the same least squares (the
+    extended relation also to a CND reversal's stretches, for the parameters
+    only a step back reads). The
+    figures show the extended relation when fitted, else the paper's.
+    Summary keys: fit/validation_paper, fit_extended/validation_extended,
+    coulomb/validation_coulomb, each validation_*_worst, and comparison;
+    `converged` is False if an optimizer did not converge. `log` (a
+    callable taking a line) is told which legs are held out, before the fit.
+    Raises Refusal when no leg is left for validation."""
+    t0 = time.time()
+    out = Path(out)
+    paths, cal, val, rev, rev_cal = _legs(data_dir, cnl_calibration, extended, log)
     # the seed spread of each validation leg (spread_with: a second sample's folder) and its band
     spread = validation_spread(val, data_dir, spread_with)
     out.mkdir(parents=True, exist_ok=True)  # after the inputs are read: a refused input leaves nothing behind
@@ -459,7 +476,7 @@ def run_validation(data_dir, out, *, cnl_calibration=None, extended=False,  # no
 
     def one(ext, start=None):
         extra = {} if start is None else {"start": start}
-        fit = calibrate(data=Dataset(cal["cnd"] + cal["ctd"] + cal["cnl"]), extended=ext, **kw, **extra)
+        fit = calibrate(data=Dataset(legs + (rev_cal if ext else [])), extended=ext, **kw, **extra)
         pred = predict(fit.parameters, val, tol=tol)
         table = validation_table(pred)
         return fit, pred, table
@@ -467,6 +484,7 @@ def run_validation(data_dir, out, *, cnl_calibration=None, extended=False,  # no
     fit, pred, table = one(False, start)
     summary = {"data_dir": str(data_dir), "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
                "calibration_paths": {k: [Path(p.name).name for p in v] for k, v in cal.items()},
+               "calibration_paths_extended": [Path(p.name).name for p in rev_cal] if extended else [],
                "validation_paths": [Path(p.name).name for p in val],
                "fit": fit.to_dict(), "report": fit.report(),
                "validation_paper": table, "validation_paper_worst": _worst(table), "converged": fit.success,
@@ -495,7 +513,8 @@ def run_validation(data_dir, out, *, cnl_calibration=None, extended=False,  # no
     summary["dem_vs_paper"] = dem_vs_paper(paths, main_fit)
     summary["dem_vs_paper"]["scaling"] = _scaling_note(data_dir)
     with staged():   # figures, tables and the fit appear together or not at all
-        summary["figures"] = _figures(main_fit, cal, main_pred, out, tol, others) if figures else []
+        cal_main = dict(cal, cnd=cal["cnd"] + rev_cal) if extended else cal   # the legs main_fit was fitted to
+        summary["figures"] = _figures(main_fit, cal_main, main_pred, out, tol, others) if figures else []
         summary["seconds"] = time.time() - t0
         with atomic_output(out / "validation.json") as tmp:
             tmp.write_text(json.dumps(summary, indent=2, default=_json_default))

@@ -192,9 +192,9 @@ def test_the_relation_predicts_its_own_reversal_legs_and_coulomb_does_not(exact)
     rev = {"reversal_cnl_5MPa.csv", "reversal_cns_5MPa_K10.csv"}
     fitted = {f for v in s["calibration_paths"].values() for f in v}
     assert not rev & fitted                                                       # never fitted
-    # the CND reversal is fitted, as its three stretches (CND legs)
-    assert {f"reversal_cnd_5MPa.csv:{k}" for k in range(3)} <= set(s["calibration_paths"]["cnd"])
-    assert "reversal_cnd_5MPa.csv" not in s["validation_paths"]
+    # the CND reversal is fitted by the extended relation only (as its stretches); not here
+    assert not any(f.startswith("reversal_cnd") for f in fitted | set(s["validation_paths"]))
+    assert s["calibration_paths_extended"] == []
     assert rev <= set(s["validation_paths"])
     rows = [r for r in s["comparison"] if r["path"] in rev]
     assert {r["path"] for r in rows} == rev and len(rows) == 4
