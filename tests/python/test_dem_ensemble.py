@@ -63,10 +63,13 @@ def test_two_seeds_on_two_workers_resume_and_keep_their_folders(fake, tmp_path, 
     turns = np.flatnonzero(np.diff(np.sign(np.diff(g))) != 0) + 1
     assert g[0] == 0.0 and len(turns) == 2 and g[-1] == g.max()
     np.testing.assert_allclose(g[turns] / g[-1], [0.4 / 0.6, 0.2 / 0.6], rtol=1e-5)   # the turns on the grid
-    # resumed: nothing runs again; an unfinished seed (no metadata) runs again alone
+    # resumed: nothing runs again, the runs' records kept; an unfinished seed (no metadata) runs again alone
+    runs = meta["runs"]
     fake.unlink()
     assert _ensemble(out, "--seeds", "1-2") == 0
     assert not fake.exists() and "finished earlier" in capsys.readouterr().out
+    kept = json.loads((out / "metadata.json").read_text())["runs"]
+    assert all(kept[s]["wall_s"] == runs[s]["wall_s"] and kept[s]["reused"] for s in ("1", "2"))
     # ... on an existing Dask cluster (--scheduler)
     (out / "seed2" / "metadata.json").unlink()
     from distributed import LocalCluster

@@ -461,9 +461,15 @@ def ensemble(seeds_text: str, out, *, scheduler=None, np_procs=1, jobs=1,  # noq
 
 
 def _earlier_results(out: Path, cfg, seeds: list) -> dict:
-    """{seed: result} of the seeds not to run: finished earlier with cfg (kept)
-    or holding other settings (failed, rc 2); one line each."""
-    results = {s: {"rc": 0, "reused": True} for s in seeds if seed_finished(out / f"seed{s}", replace(cfg, seed=s))}
+    """{seed: result} of the seeds not to run: finished earlier with cfg (kept,
+    with the record of its run from the ensemble's metadata.json where there
+    is one) or holding other settings (failed, rc 2); one line each."""
+    try:
+        before = json.loads((out / "metadata.json").read_text()).get("runs", {})
+    except (OSError, ValueError, AttributeError):
+        before = {}
+    results = {s: {**(before.get(str(s)) or {}), "rc": 0, "reused": True} for s in seeds
+               if seed_finished(out / f"seed{s}", replace(cfg, seed=s))}
     for s in results:
         print(f"[seed {s}] finished earlier: kept ({out / f'seed{s}'})", flush=True)
     for s in seeds:
