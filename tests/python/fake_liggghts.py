@@ -4,6 +4,7 @@ files, raw leg files with plausible rows), in a fraction of a second.
 
 Behaviour switches (environment):
   FAKE_FAIL=NAME        a driver whose absolute path contains NAME prints an ERROR line and exits 1
+                        (with FAKE_SLEEP too, once a sleeper has written its pid here)
   FAKE_SLEEP=NAME       a driver whose name contains NAME writes <driver>.pid (its pid and its
                         child's; under mpirun <driver>.pid.<rank>) and sleeps in a child process
                         for 120 s
@@ -15,6 +16,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 
@@ -66,9 +68,21 @@ def main(argv):
         return _respond(driver, driver.read_text(), scr)
 
 
+def _wait_for_sleeper(timeout=20.0):
+    """With FAKE_SLEEP as well, a failing driver fails only once a sleeper has written its pid
+    here (or after `timeout`): it fails while the sleeper runs, whichever started first."""
+    name = os.environ.get("FAKE_SLEEP")
+    t0 = time.monotonic()
+    while name and not any(f.read_text().strip() for f in Path().glob(f"*{name}*.pid*")):
+        if time.monotonic() - t0 > timeout:
+            return
+        time.sleep(0.02)
+
+
 def _respond(driver, text, scr):
     """What LIGGGHTS would do with the driver `driver` (its text `text`), the screen output to `scr`."""
     if os.environ.get("FAKE_FAIL") and os.environ["FAKE_FAIL"] in str(driver.absolute()):
+        _wait_for_sleeper()
         scr.write("ERROR: fake failure\n")
         return 1
     if os.environ.get("FAKE_SLEEP") and os.environ["FAKE_SLEEP"] in driver.name:
