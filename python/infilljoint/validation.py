@@ -387,9 +387,10 @@ def markdown(summary: dict) -> str:
     L += ["## Calibration residuals (normalised RMS per path)", "",
           "| path | kind | " + " | ".join(lab for _, lab in fits) + " | Coulomb-slip |",
           "|---|---|" + "---|" * (len(fits) + 1)]
-    fit = summary["fit"]
-    kinds = {p["name"]: p["kind"] for p in fit["paths"]}
-    for k in fit["residuals"]:
+    # every model's calibration legs: the extended relation's include a CND reversal's stretches
+    used = [summary[key] for key in ("fit", "fit_extended") if key in summary]
+    kinds = {p["name"]: p["kind"] for f in used for p in f["paths"]}
+    for k in dict.fromkeys(k for f in used for k in f["residuals"]):
         vals = [summary["fit" if key == "paper" else "fit_extended"]["residuals"].get(k) for key, _ in fits]
         vals.append(c["residuals"].get(k))
         L.append(f"| {Path(k).name} | {kinds.get(k, '')} | " + " | ".join(_fmt(v, ".4f") for v in vals) + " |")

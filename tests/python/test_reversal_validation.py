@@ -305,3 +305,17 @@ def test_the_reversal_figure_draws_each_leg_against_the_distance_with_its_seed_b
     np.testing.assert_allclose(a_loop.lines[0].get_xdata(), p.gamma)              # the loop on gamma
     assert not a_loop.collections and len(a_tau.collections) == 1
     assert draw_reversal([], tmp_path / "none.png", "t") is None and not (tmp_path / "none.png").exists()
+
+
+def test_the_extended_relation_alone_also_fits_the_cnd_reversal(tmp_path):
+    """--extended: the CND reversal's stretches are calibration legs of the extended relation
+    only; validation.md lists their residuals in its column, the others' empty."""
+    d = synthetic_dataset(tmp_path / "data", ij.Parameters(), noise=0.0, points=12, reversal=True)
+    s = V.run_validation(d, tmp_path / "out", max_points=12, free=["phi_deg"], extended=True, figures=False,
+                         start=ij.Parameters().to_dict())
+    stretches = [f"reversal_cnd_5MPa.csv:{k}" for k in range(3)]
+    assert s["calibration_paths_extended"] == stretches
+    assert not set(stretches) & {f for v in s["calibration_paths"].values() for f in v}
+    assert [p["name"].endswith(tuple(stretches)) for p in s["fit_extended"]["paths"]].count(True) == 3
+    md = (tmp_path / "out" / "validation.md").read_text()
+    assert all(f"| {n} | CND | — | " in md for n in stretches)
