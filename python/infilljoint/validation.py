@@ -431,8 +431,8 @@ def _legs(data_dir, cnl_calibration, extended: bool, log) -> tuple:
     # a CND reversal (its stretches as CND legs) is fitted by the extended relation only: its reversal
     # extensions are parameters only a step back reads, and with du = 0 the leg measures G_gamma^- and
     # N_gamma^- directly; the paper's relation and the Coulomb-slip joint have no such parameter (fitted
-    # on it, their forward fit gives way: the paper's worst error on the 4-seed ensemble rose from 0.29
-    # to 0.43). The CNL and CNS reversals are validation legs, never fitted.
+    # on it, their forward fit gives way: docs/notes/2026-12-24-four-seeds-reversal-stiffness.md).
+    # The CNL and CNS reversals are validation legs, never fitted.
     rev_cal = [q for p in rev if p.kind == "CND" for q in p.stretches()]
     rev = [p for p in rev if p.kind != "CND"]
     val += rev
